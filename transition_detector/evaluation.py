@@ -1,0 +1,250 @@
+"""Sample-by-sample replay and scoring the way the paper does.
+
+Accuracy (the paper's Eq. 1): A = correctly detected transitions / labelled
+transitions x 100, where a labelled transition ``A -> B`` at ``t_c`` counts as
+detected only if the detector makes the same ``A -> B`` transition inside the
+tolerance window ``[t_c - before, t_c + after]``; a right steady-state mode
+afterwards does not make up for a missed moment.  Each detection matches at
+most one label (greedy, in time order).  A detection that matches no label is
+a false transition.  Steady state is the time outside every window.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ._atomic import atomic_write
+from .detector import Detector
+from .modes import TRANSITIONS, Mode, Transition
+from .recording import Recording
+
+__all__ = ["Replay", "replay", "Score", "score", "merge_scores", "DEFAULT_WINDOW", "write_json_atomic"]
+
+#: Default tolerance (s before, s after) around a labelled change.
+DEFAULT_WINDOW = (1.0, 1.5)
+
+
+@dataclass
+class Replay:
+    """The detector's output over one recording."""
+
+    transitions: list[Transition]
+    mode: np.ndarray  # detected mode per sample (int8)
+    stale: np.ndarray  # bool per sample
+    rejected: dict[str, int]
+    events: list[tuple[float, str, int, float]] = field(default_factory=list)
+
+
+def replay(rec: Recording, detector: Detector, keep_events: bool = False) -> Replay:
+    """Run ``detector`` (reset first) over every sample of ``rec``."""
+    detector.reset()
+    events: list = []
+    if keep_events:
+        detector._sink = lambda t, leg, kind, x: events.append((t, leg, int(kind), x))
+    n = len(rec)
+    mode = np.empty(n, dtype=np.int8)
+    stale = np.empty(n, dtype=bool)
+    out: list[Transition] = []
+    update = detector.update
+    i = 0
+    try:
+        for row in rec.rows():
+            tr = update(*row)
+            if tr is not None:
+                out.append(tr)
+            mode[i] = detector._mode
+            stale[i] = detector._stale
+            i += 1
+    finally:
+        if keep_events:
+            detector._sink = None
+    return Replay(out, mode, stale, dict(detector.rejected), events)
+
+
+@dataclass
+class TransitionScore:
+    labelled: int = 0
+    detected: int = 0
+    false: int = 0
+    delays_s: list[float] = field(default_factory=list)
+
+    @property
+    def accuracy(self) -> float:
+        return 100.0 * self.detected / self.labelled if self.labelled else math.nan
+
+
+@dataclass
+class Score:
+    """Scores of one or more recordings (merge with :func:`merge_scores`)."""
+
+    window: tuple[float, float]
+    per: dict[str, TransitionScore]
+    duration_s: float = 0.0
+    steady_s: float = 0.0
+    steady_samples: int = 0
+    steady_correct: int = 0
+    recordings: int = 0
+    missed: list[dict] = field(default_factory=list)
+    false_list: list[dict] = field(default_factory=list)
+
+    @property
+    def total_false(self) -> int:
+        return sum(s.false for s in self.per.values())
+
+    @property
+    def false_per_hour(self) -> float:
+        return self.total_false / (self.steady_s / 3600.0) if self.steady_s > 0 else math.nan
+
+    @property
+    def steady_accuracy(self) -> float:
+        return 100.0 * self.steady_correct / self.steady_samples if self.steady_samples else math.nan
+
+    def to_dict(self) -> dict:
+        per = {}
+        for name, s in self.per.items():
+            d = np.asarray(s.delays_s)
+            per[name] = {
+                "labelled": s.labelled,
+                "detected": s.detected,
+                "accuracy_pct": _num(s.accuracy),
+                "delay_median_s": _num(float(np.median(d))) if len(d) else None,
+                "delay_median_abs_s": _num(float(np.median(np.abs(d)))) if len(d) else None,
+                "delay_worst_s": _num(float(d[np.argmax(np.abs(d))])) if len(d) else None,
+                "false": s.false,
+                "false_per_hour": _num(s.false / (self.steady_s / 3600.0)) if self.steady_s > 0 else None,
+                "delays_s": [round(x, 4) for x in s.delays_s],
+            }
+        return {
+            "window_s": {"before": self.window[0], "after": self.window[1]},
+            "recordings": self.recordings,
+            "duration_s": round(self.duration_s, 3),
+            "steady_state_s": round(self.steady_s, 3),
+            "transitions": per,
+            "total": {
+                "labelled": sum(s.labelled for s in self.per.values()),
+                "detected": sum(s.detected for s in self.per.values()),
+                "false": self.total_false,
+                "false_per_hour": _num(self.false_per_hour),
+                "steady_state_mode_accuracy_pct": _num(self.steady_accuracy),
+            },
+            "missed": self.missed,
+            "false_transitions": self.false_list,
+        }
+
+    def table(self) -> str:
+        """The per-transition table as plain text."""
+        d = self.to_dict()
+        lines = [
+            f"window [-{self.window[0]:g} s, +{self.window[1]:g} s]   recordings {self.recordings}   "
+            f"duration {self.duration_s:.1f} s   steady state {self.steady_s:.1f} s",
+            f"{'transition':<28}{'n':>5}{'acc %':>8}{'med delay s':>13}{'worst s':>9}{'false':>7}{'false/h':>9}",
+        ]
+        for name, r in d["transitions"].items():
+            lines.append(
+                f"{name:<28}{r['labelled']:>5}{_fmt(r['accuracy_pct'], 1):>8}{_fmt(r['delay_median_s'], 3):>13}"
+                f"{_fmt(r['delay_worst_s'], 3):>9}{r['false']:>7}{_fmt(r['false_per_hour'], 2):>9}"
+            )
+        tot = d["total"]
+        acc = 100.0 * tot["detected"] / tot["labelled"] if tot["labelled"] else math.nan
+        lines.append(
+            f"{'all':<28}{tot['labelled']:>5}{_fmt(acc, 1):>8}{'':>13}{'':>9}{tot['false']:>7}"
+            f"{_fmt(tot['false_per_hour'], 2):>9}"
+        )
+        lines.append(f"steady-state mode accuracy {_fmt(tot['steady_state_mode_accuracy_pct'], 2)} %")
+        return "\n".join(lines)
+
+
+def _num(x: float) -> float | None:
+    return None if x is None or (isinstance(x, float) and math.isnan(x)) else round(float(x), 4)
+
+
+def _fmt(x, digits: int) -> str:
+    return "-" if x is None else f"{x:.{digits}f}"
+
+
+def score(
+    rec: Recording,
+    detections: Sequence[Transition],
+    detected_mode: np.ndarray | None = None,
+    window: tuple[float, float] = DEFAULT_WINDOW,
+) -> Score:
+    """Score one recording's detections against its labels."""
+    before, after = float(window[0]), float(window[1])
+    if before < 0 or after < 0:
+        raise ValueError(f"window: before and after must be >= 0 s, got {window}")
+    changes = rec.changes()
+    per = {t.name: TransitionScore() for t in TRANSITIONS}
+    used = [False] * len(detections)
+    missed = []
+    for c in changes:
+        key = c.name
+        per.setdefault(key, TransitionScore()).labelled += 1
+        hit = None
+        for j, d in enumerate(detections):
+            if used[j] or d.source != c.source or d.target != c.target:
+                continue
+            if c.t_s - before <= d.t_s <= c.t_s + after:
+                hit = j
+                break
+            if d.t_s > c.t_s + after:
+                break
+        if hit is None:
+            missed.append({"recording": rec.name, "transition": key, "t_s": round(c.t_s, 4)})
+        else:
+            used[hit] = True
+            per[key].detected += 1
+            per[key].delays_s.append(detections[hit].t_s - c.t_s)
+    false_list = []
+    for j, d in enumerate(detections):
+        if not used[j]:
+            per.setdefault(d.name, TransitionScore()).false += 1
+            false_list.append({"recording": rec.name, "transition": d.name, "t_s": round(d.t_s, 4),
+                               "leg": d.leg, "feature": d.feature, "value": round(d.value, 3)})
+    t = rec.t_s
+    in_window = np.zeros(len(t), dtype=bool)
+    for c in changes:
+        in_window |= (t >= c.t_s - before) & (t <= c.t_s + after)
+    dur = rec.duration_s
+    dt = np.diff(t, append=t[-1]) if len(t) else np.zeros(0)
+    steady_s = float(dt[~in_window].sum())
+    s = Score((before, after), per, duration_s=dur, steady_s=steady_s, recordings=1, missed=missed,
+              false_list=false_list)
+    if rec.mode is not None and detected_mode is not None:
+        steady = ~in_window
+        s.steady_samples = int(steady.sum())
+        s.steady_correct = int((detected_mode[steady] == rec.mode[steady]).sum())
+    return s
+
+
+def merge_scores(scores: Iterable[Score]) -> Score:
+    scores = list(scores)
+    if not scores:
+        raise ValueError("no scores to merge")
+    out = Score(scores[0].window, {t.name: TransitionScore() for t in TRANSITIONS})
+    for s in scores:
+        for name, ts in s.per.items():
+            o = out.per.setdefault(name, TransitionScore())
+            o.labelled += ts.labelled
+            o.detected += ts.detected
+            o.false += ts.false
+            o.delays_s += ts.delays_s
+        out.duration_s += s.duration_s
+        out.steady_s += s.steady_s
+        out.steady_samples += s.steady_samples
+        out.steady_correct += s.steady_correct
+        out.recordings += s.recordings
+        out.missed += s.missed
+        out.false_list += s.false_list
+    return out
+
+
+def write_json_atomic(data: dict, path: str | os.PathLike) -> Path:
+    """Write JSON through a temporary file renamed into place."""
+    return atomic_write(path, json.dumps(data, indent=2) + "\n")

@@ -1,0 +1,112 @@
+"""Locomotion modes, transitions and the events that decide them."""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import NamedTuple
+
+__all__ = [
+    "Mode",
+    "EventKind",
+    "Transition",
+    "TRANSITIONS",
+    "TransitionSpec",
+    "transition_name",
+]
+
+
+class Mode(IntEnum):
+    """The four states of the machine (Cheng et al. 2021).
+
+    Level walking, standing and ramps are all ``WALK``.  The integer values are
+    the ids published on ROS (``lifecycle_msgs/State.id``) and stored in bags.
+    """
+
+    SIT = 0
+    WALK = 1
+    STAIR_ASCENT = 2
+    STAIR_DESCENT = 3
+
+    @property
+    def label(self) -> str:
+        """Lower-case name used in files, topics and YAML (``stair_ascent``)."""
+        return self.name.lower()
+
+    @classmethod
+    def from_label(cls, label: str) -> "Mode":
+        """Parse a label; raises ``ValueError`` naming the allowed labels."""
+        try:
+            return cls[label.strip().upper()]
+        except KeyError:
+            allowed = " ".join(m.label for m in cls)
+            raise ValueError(f"unknown mode {label!r}; allowed: {allowed}") from None
+
+
+class EventKind(IntEnum):
+    """Gait events found per leg by :mod:`transition_detector.events`."""
+
+    MHF = 1  # maximum hip flexion during swing
+    HS = 2  # heel strike (foot load rises through its contact threshold)
+    CROSS = 4  # thigh crossed the sit boundary with both feet loaded
+
+
+class TransitionSpec(NamedTuple):
+    """One of the six classifiers: which event it runs at and on which feature."""
+
+    source: Mode
+    target: Mode
+    event: EventKind
+    feature: str  # "icf1" | "icf2" | "icf3"
+
+    @property
+    def name(self) -> str:
+        return transition_name(self.source, self.target)
+
+
+def transition_name(source: Mode, target: Mode) -> str:
+    """``walk_to_stair_ascent`` style name of a transition."""
+    return f"{source.label}_to_{target.label}"
+
+
+#: The six transitions of the state machine, in the paper's order.
+TRANSITIONS: tuple[TransitionSpec, ...] = (
+    TransitionSpec(Mode.WALK, Mode.SIT, EventKind.CROSS, "icf3"),
+    TransitionSpec(Mode.SIT, Mode.WALK, EventKind.CROSS, "icf3"),
+    TransitionSpec(Mode.WALK, Mode.STAIR_ASCENT, EventKind.MHF, "icf1"),
+    TransitionSpec(Mode.STAIR_ASCENT, Mode.WALK, EventKind.MHF, "icf1"),
+    TransitionSpec(Mode.WALK, Mode.STAIR_DESCENT, EventKind.HS, "icf2"),
+    TransitionSpec(Mode.STAIR_DESCENT, Mode.WALK, EventKind.HS, "icf2"),
+)
+
+FEATURE_UNITS = {"icf1": "deg", "icf2": "deg", "icf3": "deg/s"}
+FEATURE_DEFINITIONS = {
+    "icf1": "thigh angle at maximum hip flexion",
+    "icf2": "thigh angle at the last maximum hip flexion minus thigh angle at heel strike",
+    "icf3": "thigh angular velocity when the thigh crosses the sit boundary (sign = paper's ICF-3)",
+}
+
+
+class Transition(NamedTuple):
+    """A detected transition, as returned by :meth:`Detector.update`.
+
+    Attributes:
+        source: mode before.
+        target: mode after.
+        t_s: time stamp (s) of the sample that caused it.
+        leg: ``"left"`` or ``"right"``, the leg whose event decided.
+        feature: ``icf1``/``icf2``/``icf3``.
+        value: the feature value at the event.
+        threshold: the decision boundary nearest to ``value``.
+    """
+
+    source: Mode
+    target: Mode
+    t_s: float
+    leg: str
+    feature: str
+    value: float
+    threshold: float
+
+    @property
+    def name(self) -> str:
+        return transition_name(self.source, self.target)
