@@ -1,9 +1,76 @@
-# placeholder, replaced by `transition-detector train`
-detector: {}
+# Thresholds made by `transition-detector train` (see docs/RESULTS.md).
+# Each classifier decides 'transition' when lo < feature <= hi for one of its intervals.
+detector:
+  velocity_tau_s: 0.01
+  contact_on_n: 40.0
+  contact_off_n: 20.0
+  min_swing_s: 0.15
+  min_stance_s: 0.08
+  mhf_min_velocity_dps: 20.0
+  sit_boundary_deg: 35.0
+  sit_hysteresis_deg: 3.0
+  max_gap_s: 0.1
+  resync_s: 0.3
+  standing_reference: 1.0
+  standing_default_deg: 5.0
+  standing_quiet_dps: 30.0
+  standing_hold_s: 0.5
+  standing_tau_s: 2.0
+  load_negative_tolerance_n: 5.0
 classifiers:
-  walk_to_sit: {intervals: [[0.0, .inf]]}
-  sit_to_walk: {intervals: [[-.inf, 0.0]]}
-  walk_to_stair_ascent: {intervals: [[45.0, .inf]]}
-  stair_ascent_to_walk: {intervals: [[-.inf, 42.0]]}
-  walk_to_stair_descent: {intervals: [[13.0, .inf]]}
-  stair_descent_to_walk: {intervals: [[-.inf, 12.0]]}
+  walk_to_sit:
+    feature: icf3
+    algorithm: logistic_regression
+    intervals:
+    - - -0.0010938489047914279
+      - .inf
+    model: models/walk_to_sit.joblib
+    validation_score: 1.0
+  sit_to_walk:
+    feature: icf3
+    algorithm: logistic_regression
+    intervals:
+    - - -.inf
+      - -0.00018643491414030558
+    model: models/sit_to_walk.joblib
+    validation_score: 1.0
+  walk_to_stair_ascent:
+    feature: icf1
+    algorithm: logistic_regression
+    intervals:
+    - - 35.89065260892208
+      - .inf
+    model: models/walk_to_stair_ascent.joblib
+    validation_score: 1.0
+  stair_ascent_to_walk:
+    feature: icf1
+    algorithm: logistic_regression
+    intervals:
+    - - -.inf
+      - 33.63855204349511
+    model: models/stair_ascent_to_walk.joblib
+    validation_score: 1.0
+  walk_to_stair_descent:
+    feature: icf2
+    algorithm: logistic_regression
+    intervals:
+    - - 11.208006252788849
+      - .inf
+    model: models/walk_to_stair_descent.joblib
+    validation_score: 1.0
+  stair_descent_to_walk:
+    feature: icf2
+    algorithm: logistic_regression
+    intervals:
+    - - -.inf
+      - 10.25060952846922
+    model: models/stair_descent_to_walk.joblib
+    validation_score: 1.0
+training:
+  data: 'synthetic population: 50 subjects, seed 0, repeats 2'
+  seed: 0
+  split_by_subject:
+    train: 36
+    test: 9
+    held_back: 5
+  command: transition-detector train --synthetic 50 --quiet

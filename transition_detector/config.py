@@ -80,6 +80,19 @@ PARAMETERS: dict[str, ParamSpec] = {
     "resync_s": ParamSpec(
         0.3, 0.0, 10.0, "s", "continuous valid data needed after a gap before the mode is fresh again"
     ),
+    "standing_reference": ParamSpec(
+        1.0, 0.0, 1.0, "flag",
+        "1: ICF-1 is the peak flexion above the wearer's standing thigh angle, learnt online during quiet "
+        "standing (removes joint-zero/homing offsets); 0: the paper's absolute angle",
+    ),
+    "standing_default_deg": ParamSpec(
+        5.0, -30.0, 30.0, "deg", "standing thigh angle assumed until the wearer has stood still once"
+    ),
+    "standing_quiet_dps": ParamSpec(
+        30.0, 0.5, 200.0, "deg/s", "both thighs slower than this, both feet loaded = quiet standing"
+    ),
+    "standing_hold_s": ParamSpec(0.5, 0.0, 10.0, "s", "quiet standing must last this long before it is learnt"),
+    "standing_tau_s": ParamSpec(2.0, 0.05, 120.0, "s", "time constant of the standing-angle estimate"),
     "load_negative_tolerance_n": ParamSpec(
         5.0, 0.0, 100.0, "N", "loads down to minus this are sensor offset and read as 0; lower is rejected"
     ),
@@ -112,11 +125,18 @@ class EventConfig:
     sit_hysteresis_deg: float = PARAMETERS["sit_hysteresis_deg"].default
     max_gap_s: float = PARAMETERS["max_gap_s"].default
     resync_s: float = PARAMETERS["resync_s"].default
+    standing_reference: float = PARAMETERS["standing_reference"].default
+    standing_default_deg: float = PARAMETERS["standing_default_deg"].default
+    standing_quiet_dps: float = PARAMETERS["standing_quiet_dps"].default
+    standing_hold_s: float = PARAMETERS["standing_hold_s"].default
+    standing_tau_s: float = PARAMETERS["standing_tau_s"].default
     load_negative_tolerance_n: float = PARAMETERS["load_negative_tolerance_n"].default
 
     def __post_init__(self) -> None:
         for f in fields(self):
             object.__setattr__(self, f.name, _check_scalar("detector", f.name, getattr(self, f.name)))
+        if self.standing_reference not in (0.0, 1.0):
+            raise ConfigError(f"detector.standing_reference: {self.standing_reference} must be 0 or 1")
         if self.contact_off_n >= self.contact_on_n:
             raise ConfigError(
                 f"detector.contact_off_n: {self.contact_off_n} must be below contact_on_n ({self.contact_on_n})"

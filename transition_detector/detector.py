@@ -56,7 +56,7 @@ class _Leg:
 
     __slots__ = (
         "name", "tf", "v", "contact", "t_change", "fast", "mhf_done", "smax",
-        "theta_mhf", "theta_hs", "up_armed", "down_armed",
+        "theta_mhf", "theta_hs", "up_armed", "down_armed", "ref",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h",
     )
 
@@ -69,6 +69,7 @@ class _Leg:
         self._vmin = cfg.mhf_min_velocity_dps
         self._b = cfg.sit_boundary_deg
         self._h = cfg.sit_hysteresis_deg
+        self.ref = cfg.standing_default_deg if cfg.standing_reference else 0.0
         self.restart(0.0, 0.0, 0.0)
 
     def restart(self, t: float, theta: float, load: float) -> None:
@@ -181,6 +182,12 @@ class Detector:
         self._resync = ev.resync_s
         self._neg_tol = -ev.load_negative_tolerance_n
         self._sink = event_sink
+        self._learn_ref = bool(ev.standing_reference)
+        self._ref0 = ev.standing_default_deg if self._learn_ref else 0.0
+        self._quiet_v = ev.standing_quiet_dps
+        self._quiet_hold = ev.standing_hold_s
+        self._ref_tau = ev.standing_tau_s
+        self._boundary = ev.sit_boundary_deg
         self._left = _Leg("left", ev)
         self._right = _Leg("right", ev)
         # per state: tuple of (event bit, feature, decide, target, classifier config)
@@ -218,6 +225,8 @@ class Detector:
         self._t = -math.inf
         self._fresh_from = math.inf
         self._stale = True
+        self._quiet_since = _INF
+        self._left.ref = self._right.ref = self._ref0
         self.samples = 0
         self.gaps = 0
         self.transitions = 0
@@ -292,6 +301,11 @@ class Detector:
         right = self._right
         evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
         evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
+        if self._learn_ref:
+            if left.contact and right.contact:
+                self._learn_standing(t_s, dt, left, right)
+            else:
+                self._quiet_since = _INF
         if self._stale:
             if t_s < self._fresh_from:
                 return None
@@ -311,6 +325,24 @@ class Detector:
         if evr:
             return self._decide(t_s, right, evr)
         return None
+
+    def _learn_standing(self, t_s: float, dt: float, left: _Leg, right: _Leg) -> None:
+        """Track each thigh's quiet-standing angle (both feet loaded, both still)."""
+        q = self._quiet_v
+        b = self._boundary
+        if -q < left.v < q and -q < right.v < q and left.tf < b and right.tf < b:
+            if self._quiet_since == _INF:
+                self._quiet_since = t_s
+            elif t_s - self._quiet_since >= self._quiet_hold:
+                k = dt / (self._ref_tau + dt)
+                left.ref += k * (left.tf - left.ref)
+                right.ref += k * (right.tf - right.ref)
+        else:
+            self._quiet_since = _INF
+
+    def standing_angles(self) -> tuple[float, float]:
+        """Learnt (left, right) standing thigh angles, deg (the ICF-1 reference)."""
+        return self._left.ref, self._right.ref
 
     def _decide(self, t_s: float, leg: _Leg, ev: int) -> Transition | None:
         for bit, feature, decide, target, cfg in self._active:
@@ -354,7 +386,7 @@ class Detector:
 
 def _feature(leg: _Leg, feature: str) -> float:
     if feature == "icf1":
-        return leg.theta_mhf
+        return leg.theta_mhf - leg.ref
     if feature == "icf2":
         return leg.theta_mhf - leg.theta_hs
     return leg.v

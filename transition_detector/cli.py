@@ -1,0 +1,335 @@
+"""``transition-detector`` command line: demo, simulate, train, evaluate, benchmark."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from .errors import TransitionDetectorError
+
+__all__ = ["main"]
+
+
+def _add_config_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", help="thresholds YAML (default: the packaged config/thresholds.yaml)")
+    p.add_argument("--backend", choices=("threshold", "model"), default="threshold",
+                   help="classifier back end (default: threshold)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="transition-detector",
+        description="Locomotion-mode transition detection for a hip exoskeleton (sit/walk/stairs).",
+    )
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    d = sub.add_parser("demo", help="replay the scripted course of the simulated eWalk and score it")
+    d.add_argument("--course", help="course, e.g. 'stand:2,sit:3,walk:6,stairs_up:8' (default: the demo course)")
+    d.add_argument("--rate", type=float, default=1000.0, help="sample rate in Hz (default 1000)")
+    d.add_argument("--seed", type=int, default=7)
+    d.add_argument("--out", default="out/demo", help="folder for the recording, plot and JSON (default out/demo)")
+    _add_config_args(d)
+
+    s = sub.add_parser("simulate", help="write a synthetic labelled recording CSV")
+    s.add_argument("output", help="CSV path to write")
+    s.add_argument("--course", help="course string (default: the demo course)")
+    s.add_argument("--rate", type=float, default=200.0, help="sample rate in Hz (default 200)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the subject and the course")
+    s.add_argument("--random-course", action="store_true", help="a random course with every transition")
+
+    t = sub.add_parser("train", help="fit the six classifiers and write thresholds YAML + models")
+    t.add_argument("inputs", nargs="*", help="labelled recordings (CSV/bags); default: the synthetic population")
+    t.add_argument("--synthetic", type=int, default=50, metavar="N", help="virtual subjects when no inputs (default 50)")
+    t.add_argument("--seed", type=int, default=0, help="population and split seed (default 0)")
+    t.add_argument("--repeats", type=int, default=2, help="times each transition appears per synthetic subject")
+    t.add_argument("--out", default="config", help="output folder (default config/)")
+    t.add_argument("--config", help="YAML whose detector: section to keep (default: the packaged one)")
+    t.add_argument("--quiet", action="store_true")
+
+    e = sub.add_parser("evaluate", help="replay recordings sample by sample and score the transitions")
+    e.add_argument("inputs", nargs="*", help="CSV files, rosbag2 folders, Camargo .mat trials or folders")
+    e.add_argument("--synthetic", type=int, metavar="N", help="evaluate on N fresh virtual subjects instead")
+    e.add_argument("--seed", type=int, default=1000, help="seed of the synthetic subjects (default 1000)")
+    e.add_argument("--rate", type=float, help="sample rate of synthetic subjects (default: each its own)")
+    e.add_argument("--window", nargs=2, type=float, metavar=("BEFORE", "AFTER"), default=None,
+                   help="tolerance around each labelled change, s (default 1.0 1.5)")
+    e.add_argument("--json", metavar="PATH", help="write the scores as JSON ('-' for stdout)")
+    e.add_argument("--plot", metavar="PNG", help="draw angles, loads, events and modes")
+    e.add_argument("--compare-backends", action="store_true",
+                   help="also run the other back end and check every event is identical")
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_config_args(e)
+
+    b = sub.add_parser("benchmark", help="time threshold vs model per classifier and per detector step")
+    b.add_argument("--quick", action="store_true", help="small counts, for tests")
+    b.add_argument("--json", metavar="PATH")
+    b.add_argument("--plot", metavar="PNG")
+    b.add_argument("--no-ros", action="store_true", help="skip the through-ROS measurements")
+    b.add_argument("--no-callgrind", action="store_true", help="skip instruction counting under valgrind")
+    _add_config_args(b)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"demo": _demo, "simulate": _simulate, "train": _train, "evaluate": _evaluate,
+                "benchmark": _benchmark}[args.cmd](args)
+    except TransitionDetectorError as err:
+        print(f"transition-detector {args.cmd}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+# -- commands ------------------------------------------------------------------
+
+def _simulate(args) -> int:
+    import numpy as np
+
+    from .recording import write_csv
+    from .synth import DEMO_COURSE, population, random_course, simulate
+
+    subj = population(1, args.seed, rate_hz=args.rate)[0]
+    course = random_course(np.random.default_rng(args.seed)) if args.random_course else (args.course or DEMO_COURSE)
+    rec = simulate(course, subj, seed=args.seed)
+    write_csv(rec, args.output)
+    print(f"wrote {args.output}: {len(rec)} samples, {rec.duration_s:.1f} s at {subj.rate_hz:g} Hz, "
+          f"{len(rec.changes())} labelled transitions")
+    return 0
+
+
+def _demo(args) -> int:
+    from .detector import Detector
+    from .evaluation import replay, score, write_json_atomic
+    from .plotting import plot_replay
+    from .recording import write_csv
+    from .synth import DEMO_COURSE, Subject, simulate
+
+    out = Path(args.out)
+    rec = simulate(args.course or DEMO_COURSE, Subject(name="demo", rate_hz=args.rate), seed=args.seed, name="demo")
+    det = Detector.from_yaml(args.config, backend=args.backend)
+    print(f"simulated eWalk: {rec.duration_s:.1f} s at {args.rate:g} Hz, {len(rec.changes())} labelled transitions; "
+          f"detector back end {args.backend}")
+    rep = replay(rec, det, keep_events=True)
+    changes = rec.changes()
+    for tr in rep.transitions:
+        near = min(changes, key=lambda c: abs(c.t_s - tr.t_s) if c.name == tr.name else math.inf, default=None)
+        delay = f"delay {tr.t_s - near.t_s:+.3f} s" if near is not None and near.name == tr.name else "no label"
+        print(f"  t={tr.t_s:7.3f} s  {tr.name:<24} {tr.feature}={tr.value:7.2f} (threshold {tr.threshold:.2f}, "
+              f"{tr.leg} leg)  {delay}")
+    sc = score(rec, rep.transitions, rep.mode)
+    print(sc.table())
+    write_csv(rec, out / "demo.csv")
+    write_json_atomic(sc.to_dict(), out / "demo_scores.json")
+    plot_replay(rec, rep, out / "demo.png", title="demo course, simulated eWalk",
+                sit_boundary_deg=det.config.events.sit_boundary_deg)
+    print(f"recording {out / 'demo.csv'}, scores {out / 'demo_scores.json'}, plot {out / 'demo.png'}")
+    return 0
+
+
+def _train(args) -> int:
+    import numpy as np
+    import yaml
+
+    from ._atomic import atomic_write
+    from .config import load_config
+    from .detector import Detector
+    from .evaluation import merge_scores, replay, score
+    from .sources import Progress, expand_inputs, load_input, synthetic_population
+    from .training import train
+
+    base = load_config(args.config)
+    if args.inputs:
+        recs = [load_input(p) for p in expand_inputs(args.inputs)]
+        origin = f"{len(recs)} recordings: " + ", ".join(r.name for r in recs[:5]) + ("..." if len(recs) > 5 else "")
+    else:
+        prog = Progress(args.synthetic, "simulate", enabled=not args.quiet)
+        recs = []
+        for k, r in enumerate(synthetic_population(args.synthetic, args.seed, repeats=args.repeats)):
+            recs.append(r)
+            prog(k + 1, args.synthetic, r.name)
+        origin = f"synthetic population: {args.synthetic} subjects, seed {args.seed}, repeats {args.repeats}"
+    t0 = time.perf_counter()
+    res = train(recs, base.events, seed=args.seed,
+                progress=Progress(len(recs), "events  ", enabled=not args.quiet))
+    out = Path(args.out)
+    import joblib
+
+    (out / "models").mkdir(parents=True, exist_ok=True)
+    for name, model in res.models.items():
+        tmp = out / "models" / f".{name}.joblib.part"
+        joblib.dump(model, tmp)
+        tmp.replace(out / "models" / f"{name}.joblib")
+    doc = {
+        "detector": {k: getattr(base.events, k) for k in base.events.__dataclass_fields__},
+        "classifiers": {
+            name: {
+                "feature": ch["feature"],
+                "algorithm": ch["algorithm"],
+                "intervals": [[float(lo), float(hi)] for lo, hi in ch["intervals"]],
+                "model": f"models/{name}.joblib",
+                "validation_score": round(float(ch["test_bal_acc"]), 4),
+            }
+            for name, ch in res.chosen.items()
+        },
+        "training": {"data": origin, "seed": args.seed, "split_by_subject": {k: len(v) for k, v in res.split.items()},
+                     "command": "transition-detector train " + " ".join(_argv_tail())},
+    }
+    header = ("# Thresholds made by `transition-detector train` (see docs/RESULTS.md).\n"
+              "# Each classifier decides 'transition' when lo < feature <= hi for one of its intervals.\n")
+    atomic_write(out / "thresholds.yaml", header + yaml.safe_dump(doc, sort_keys=False))
+    # whole-machine validation on the held-back subjects
+    held = [r for r in recs if r.subject in set(res.split["held_back"])]
+    det = Detector(load_config(out / "thresholds.yaml"))
+    scores = [score(r, (rp := replay(r, det)).transitions, rp.mode) for r in held]
+    val = merge_scores(scores) if scores else None
+    report = _training_report(res, origin, val)
+    atomic_write(out / "training_report.md", report)
+    print(report)
+    print(f"wrote {out / 'thresholds.yaml'}, {out / 'models'}/, {out / 'training_report.md'} "
+          f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+def _argv_tail() -> list[str]:
+    argv = sys.argv[1:]
+    return argv[1:] if argv and argv[0] == "train" else argv
+
+
+def _training_report(res, origin: str, val) -> str:
+    lines = ["# Training report", "", f"Data: {origin}.", "",
+             "Split by subject: " + ", ".join(f"{k} {len(v)}" for k, v in res.split.items()) + ".", "",
+             "Balanced accuracy per algorithm (train / test subjects); **bold** = kept.", "",
+             "| transition | " + " | ".join(a.replace("_", " ") for a in
+                                            ("logistic_regression", "linear_svm", "naive_bayes", "knn",
+                                             "random_forest", "gradient_boosting")) + " |",
+             "|---|" + "---|" * 6]
+    by = {}
+    for row in res.table:
+        by.setdefault(row["transition"], {})[row["algorithm"]] = row
+    for name, algs in by.items():
+        cells = []
+        for a, r in algs.items():
+            c = f"{100 * r['train_bal_acc']:.1f} / {100 * r['test_bal_acc']:.1f}"
+            cells.append(f"**{c}**" if res.chosen[name]["algorithm"] == a else c)
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", "Kept classifier, deployed threshold and event counts (train pos/neg, test pos/neg):", "",
+              "| transition | algorithm | feature | transition when | agreement with model | train | test |",
+              "|---|---|---|---|---|---|---|"]
+    for name, ch in res.chosen.items():
+        ivs = " or ".join(_interval_text(ch["feature"], lo, hi) for lo, hi in ch["intervals"])
+        c = res.counts[name]
+        lines.append(f"| {name} | {ch['algorithm']} | {ch['feature']} | {ivs} | "
+                     f"{100 * ch['agreement_with_model']:.2f} % | {c['train_pos']}/{c['train_neg']} | "
+                     f"{c['test_pos']}/{c['test_neg']} |")
+    if val is not None:
+        lines += ["", "Whole state machine on the held-back subjects (threshold back end):", "", "```",
+                  val.table(), "```"]
+    return "\n".join(lines) + "\n"
+
+
+def _interval_text(feature: str, lo: float, hi: float) -> str:
+    if hi == math.inf:
+        return f"{feature} > {lo:.3f}"
+    if lo == -math.inf:
+        return f"{feature} <= {hi:.3f}"
+    return f"{lo:.3f} < {feature} <= {hi:.3f}"
+
+
+def _evaluate(args) -> int:
+    from .detector import Detector
+    from .evaluation import DEFAULT_WINDOW, merge_scores, replay, score, write_json_atomic
+    from .sources import Progress, expand_inputs, load_input, synthetic_population
+
+    window = tuple(args.window) if args.window else DEFAULT_WINDOW
+    if window[0] < 0 or window[1] < 0:
+        raise TransitionDetectorError(f"--window: BEFORE and AFTER must be >= 0 s, got {window}")
+    if args.synthetic:
+        n = args.synthetic
+        items = synthetic_population(n, args.seed, rate_hz=args.rate)
+        source = f"{n} synthetic subjects, seed {args.seed}"
+    elif args.inputs:
+        paths = expand_inputs(args.inputs)
+        n = len(paths)
+        items = (load_input(p) for p in paths)
+        source = ", ".join(str(p) for p in paths[:4]) + (" ..." if n > 4 else "")
+    else:
+        raise TransitionDetectorError("evaluate: give recordings or --synthetic N")
+    det = Detector.from_yaml(args.config, backend=args.backend)
+    other = None
+    if args.compare_backends:
+        other = Detector.from_yaml(args.config, backend="model" if args.backend == "threshold" else "threshold")
+    prog = Progress(n, "evaluate", enabled=not args.quiet and n > 1)
+    scores, mismatches, compared = [], [], 0
+    per_rec = []
+    plots = []
+    for k, rec in enumerate(items):
+        want_events = bool(args.plot) and len(plots) < 20
+        rep = replay(rec, det, keep_events=want_events)
+        sc = score(rec, rep.transitions, rep.mode, window=window)
+        scores.append(sc)
+        live = getattr(rec, "meta", {}).get("live_transitions")
+        entry = {"recording": rec.name, "samples": len(rec), "duration_s": round(rec.duration_s, 3),
+                 "labelled": len(rec.changes()), "detected": [
+                     {"t_s": round(t.t_s, 6), "transition": t.name, "leg": t.leg, "feature": t.feature,
+                      "value": round(t.value, 4)} for t in rep.transitions],
+                 "rejected": rep.rejected}
+        if live is not None:
+            same = [(round(t.t_s, 6), t.name) for t in rep.transitions] == [(round(a, 6), b) for a, b in live]
+            entry["live_agrees_with_replay"] = same
+            print(f"{rec.name}: live detector output in the bag {'AGREES' if same else 'DISAGREES'} with the replay "
+                  f"({len(live)} live, {len(rep.transitions)} replayed transitions)")
+        if other is not None:
+            rep2 = replay(rec, other)
+            a = [tuple(t) for t in rep.transitions]
+            b = [tuple(t) for t in rep2.transitions]
+            compared += 1
+            if a != b or not (rep.mode == rep2.mode).all():
+                mismatches.append(rec.name)
+        per_rec.append(entry)
+        if args.plot and len(plots) < 20:
+            p = Path(args.plot)
+            if n > 1:
+                p = p.with_name(f"{p.stem}-{rec.name}{p.suffix or '.png'}")
+            from .plotting import plot_replay
+
+            plots.append(plot_replay(rec, rep, p, sit_boundary_deg=det.config.events.sit_boundary_deg))
+        prog(k + 1, n, rec.name)
+    if not scores:
+        raise TransitionDetectorError("evaluate: no recordings")
+    total = merge_scores(scores)
+    print(f"source: {source}; back end {args.backend}; config {det.config.source}")
+    print(total.table())
+    out = total.to_dict()
+    out.update({"backend": args.backend, "config": det.config.source, "source": source, "per_recording": per_rec})
+    if other is not None:
+        out["backends_identical"] = not mismatches
+        out["backend_mismatches"] = mismatches
+        print(f"back ends threshold and model: {'identical events' if not mismatches else 'DIFFER on ' + ', '.join(mismatches)}"
+              f" on {compared} recordings")
+    if args.json == "-":
+        json.dump(out, sys.stdout, indent=2)
+        print()
+    elif args.json:
+        write_json_atomic(out, args.json)
+        print(f"wrote {args.json}")
+    for p in plots:
+        print(f"plot {p}")
+    return 1 if mismatches else 0
+
+
+def _benchmark(args) -> int:
+    from .benchmark import run_benchmark
+
+    return run_benchmark(args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
