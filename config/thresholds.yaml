@@ -9,6 +9,7 @@ detector:
   mhf_min_velocity_dps: 20.0
   sit_boundary_deg: 35.0
   sit_hysteresis_deg: 3.0
+  sit_min_double_support_s: 0.3
   max_gap_s: 0.1
   resync_s: 0.3
   standing_reference: 1.0
@@ -22,7 +23,7 @@ classifiers:
     feature: icf3
     algorithm: logistic_regression
     intervals:
-    - - -0.0010938489047914279
+    - - -0.0014705627348894947
       - .inf
     model: models/walk_to_sit.joblib
     validation_score: 1.0
@@ -31,14 +32,14 @@ classifiers:
     algorithm: logistic_regression
     intervals:
     - - -.inf
-      - -0.00018643491414030558
+      - -0.0011017711300696184
     model: models/sit_to_walk.joblib
     validation_score: 1.0
   walk_to_stair_ascent:
     feature: icf1
     algorithm: logistic_regression
     intervals:
-    - - 35.89065260892208
+    - - 38.12815800654042
       - .inf
     model: models/walk_to_stair_ascent.joblib
     validation_score: 1.0
@@ -47,14 +48,14 @@ classifiers:
     algorithm: logistic_regression
     intervals:
     - - -.inf
-      - 33.63855204349511
+      - 35.795427897714674
     model: models/stair_ascent_to_walk.joblib
     validation_score: 1.0
   walk_to_stair_descent:
     feature: icf2
     algorithm: logistic_regression
     intervals:
-    - - 11.208006252788849
+    - - 11.238309756737133
       - .inf
     model: models/walk_to_stair_descent.joblib
     validation_score: 1.0
@@ -63,7 +64,7 @@ classifiers:
     algorithm: logistic_regression
     intervals:
     - - -.inf
-      - 10.25060952846922
+      - 10.277016269159867
     model: models/stair_descent_to_walk.joblib
     validation_score: 1.0
 training:

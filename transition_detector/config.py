@@ -74,6 +74,11 @@ PARAMETERS: dict[str, ParamSpec] = {
     "sit_hysteresis_deg": ParamSpec(
         3.0, 0.0, 20.0, "deg", "the thigh must leave the boundary by this much before it can cross again"
     ),
+    "sit_min_double_support_s": ParamSpec(
+        0.3, 0.0, 5.0, "s",
+        "both feet must have been in contact this long for a boundary crossing to count (walking's double "
+        "support is shorter; sitting down and standing up start from longer)",
+    ),
     "max_gap_s": ParamSpec(
         0.1, 0.001, 10.0, "s", "a longer gap between samples makes the mode stale and restarts the events"
     ),
@@ -123,6 +128,7 @@ class EventConfig:
     mhf_min_velocity_dps: float = PARAMETERS["mhf_min_velocity_dps"].default
     sit_boundary_deg: float = PARAMETERS["sit_boundary_deg"].default
     sit_hysteresis_deg: float = PARAMETERS["sit_hysteresis_deg"].default
+    sit_min_double_support_s: float = PARAMETERS["sit_min_double_support_s"].default
     max_gap_s: float = PARAMETERS["max_gap_s"].default
     resync_s: float = PARAMETERS["resync_s"].default
     standing_reference: float = PARAMETERS["standing_reference"].default

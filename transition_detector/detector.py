@@ -20,7 +20,11 @@ Per leg (:class:`_Leg`), from the thigh angle and that foot's load:
 * **HS** is the foot load rising through ``contact_on_n`` after a swing;
 * **CROSS** is the filtered angle crossing ``sit_boundary_deg`` (Schmitt
   trigger of ``sit_hysteresis_deg``), counted only while both feet are in
-  contact so walking swings cannot trigger it.
+  contact, and both for at least ``sit_min_double_support_s``, so walking
+  swings and double supports cannot trigger it;
+* with ``standing_reference`` on, each thigh's quiet-standing angle is learnt
+  online and ICF-1 is the peak flexion above it, which removes joint-zero
+  (homing) offsets of the orthosis.
 
 The machine runs in each state only that state's classifiers, each at its own
 event, on either leg (left is checked first when both legs have an event on
@@ -188,6 +192,7 @@ class Detector:
         self._quiet_hold = ev.standing_hold_s
         self._ref_tau = ev.standing_tau_s
         self._boundary = ev.sit_boundary_deg
+        self._sit_ds = ev.sit_min_double_support_s
         self._left = _Leg("left", ev)
         self._right = _Leg("right", ev)
         # per state: tuple of (event bit, feature, decide, target, classifier config)
@@ -312,7 +317,9 @@ class Detector:
             self._stale = False
         if not (evl or evr):
             return None
-        if (evl | evr) & _CROSS and not (left.contact and right.contact):
+        if (evl | evr) & _CROSS and not (
+            left.contact and right.contact and t_s - max(left.t_change, right.t_change) >= self._sit_ds
+        ):
             evl &= ~_CROSS
             evr &= ~_CROSS
         if self._sink is not None:

@@ -6,7 +6,7 @@ preserving cubic (PCHIP), with the key values taken from published normative
 thigh/hip kinematics (see docs/DESIGN.md for sources):
 
 * level walking: about +25 deg at heel strike, -15 to -20 deg near toe-off,
-  peak flexion +27 to +35 deg in swing (Winter 2009; Perry & Burnfield 2010),
+  peak flexion +28 to +35 deg in swing (Winter 2009; Perry & Burnfield 2010),
   larger and faster with speed;
 * ramps of 5-10 deg: more flexion going up (McIntosh et al. 2006), a slightly
   larger peak-to-contact drop going down; they are ``walk``;
@@ -89,7 +89,7 @@ def sample_subject(rng: np.random.Generator, name: str, rate_hz: float | None = 
         name=name,
         body_mass_kg=tn(72, 12, 50, 110),
         cadence_scale=tn(1.0, 0.06, 0.88, 1.15),
-        rom_scale=tn(0.95, 0.06, 0.8, 1.05),
+        rom_scale=tn(0.95, 0.05, 0.85, 1.05),
         offset_deg=tn(0.0, 2.0, -4.0, 4.0),
         stair_peak_deg=tn(60, 3, 55, 65),
         descent_drop_deg=tn(22, 2.5, 17, 27),
@@ -174,7 +174,7 @@ def _gait_step(kind: str, subj: Subject, rng: np.random.Generator) -> _Step:
     if kind.startswith("walk") or kind.startswith("ramp"):
         speed = {"walk_slow": 0.75, "walk_fast": 1.3}.get(kind, float(np.clip(rng.normal(1.0, 0.05), 0.9, 1.1)))
         slope = {"ramp_up": rng.uniform(5, 10), "ramp_down": -rng.uniform(5, 10)}.get(kind, 0.0)
-        peak = 27 + 9 * (speed - 1)
+        peak = 31 + 10 * (speed - 1)
         drop = 4 + 2 * (speed - 1)
         low = -16 - 8 * (speed - 1)
         if slope > 0:

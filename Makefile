@@ -1,0 +1,33 @@
+# Two commands do everything on a fresh machine (Python 3.11, pip, venv, gcc):
+#   make demo   - the main job: the simulated eWalk through the detector
+#   make test   - the test suite
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+# keep every ROS packet on this machine, in a domain of our own
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= 57
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+
+.PHONY: demo test venv clean thresholds
+
+$(STAMP): requirements.txt setup.py package.xml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	$(PY) -m pip install -q --disable-pip-version-check --no-deps -e .
+	touch $@
+
+venv: $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/transition-detector demo
+
+test: $(STAMP)
+	$(PY) -m pytest -q -p no:cacheprovider test
+
+# remake the shipped thresholds (config/thresholds.yaml, config/models/) from the synthetic population
+thresholds: $(STAMP)
+	$(VENV)/bin/transition-detector train --synthetic 50 --seed 0 --out config
+
+clean:
+	rm -rf $(VENV) out build install log *.egg-info

@@ -1,0 +1,46 @@
+"""Real recordings (Camargo et al. 2021); skipped when ../shared/data is absent."""
+import pytest
+
+from conftest import camargo_trials
+from transition_detector import Detector
+from transition_detector.camargo import plate_onsets, read_camargo
+from transition_detector.evaluation import replay
+
+TRIALS = camargo_trials()
+pytestmark = pytest.mark.skipif(not TRIALS, reason="../shared/data/camargo_gt21 not present")
+
+
+@pytest.fixture(scope="module")
+def replays():
+    det = Detector.from_yaml()
+    out = {}
+    for p in TRIALS:
+        rec = read_camargo(p)
+        out[p.stem] = (rec, replay(rec, det, keep_events=True))
+    return out
+
+
+def test_reader_gives_thigh_angles_in_the_documented_range(replays):
+    for name, (rec, _) in replays.items():
+        assert rec.rate_hz == pytest.approx(200.0, rel=0.01)
+        assert -45 < rec.thigh_left_deg.min() < -10 and 25 < rec.thigh_left_deg.max() < 50, name
+        assert 600 < rec.meta["body_weight_n"] < 900
+
+
+def test_force_plate_heel_strikes_detected_within_50_ms(replays):
+    n = 0
+    for name, (rec, rep) in replays.items():
+        hs = [(t, leg) for t, leg, kind, _ in rep.events if kind == 2]
+        for t0, leg in plate_onsets(rec):
+            errs = [t - t0 for t, l in hs if l == leg and abs(t - t0) < 0.3]
+            assert errs, (name, t0, leg)
+            assert min(abs(e) for e in errs) <= 0.050, (name, t0, leg, errs)
+            n += 1
+    assert n >= 30
+
+
+def test_level_walking_raises_at_most_the_measured_false_transitions(replays):
+    """Measured: one false W->SD, at the stopping step of ccw_fast (see docs/RESULTS.md)."""
+    false = {name: [t.name for t in rep.transitions] for name, (_, rep) in replays.items()}
+    total = sum(len(v) for v in false.values())
+    assert total <= 1, false

@@ -1,0 +1,63 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from transition_detector.cli import main
+
+
+def test_simulate_then_evaluate_json_and_plot(tmp_path, capsys):
+    csv = tmp_path / "sim.csv"
+    assert main(["simulate", str(csv), "--rate", "100", "--seed", "5"]) == 0
+    js = tmp_path / "s.json"
+    png = tmp_path / "p.png"
+    rc = main(["evaluate", str(csv), "--json", str(js), "--plot", str(png), "--window", "0.5", "1.0",
+               "--compare-backends", "--quiet"])
+    assert rc == 0
+    d = json.loads(js.read_text())
+    assert d["window_s"] == {"before": 0.5, "after": 1.0}
+    assert d["backends_identical"] is True
+    for name, r in d["transitions"].items():
+        for key in ("labelled", "detected", "accuracy_pct", "delay_median_s", "delay_worst_s", "false",
+                    "false_per_hour"):
+            assert key in r, (name, key)
+    assert d["total"]["labelled"] == 8
+    assert png.stat().st_size > 10000
+    out = capsys.readouterr().out
+    assert "walk_to_stair_ascent" in out and "steady-state mode accuracy" in out
+
+
+def test_bad_input_is_a_clear_error(tmp_path, capsys):
+    p = tmp_path / "bad.csv"
+    p.write_text("time_s,thigh_left_deg,thigh_right_deg,load_left_n,load_right_n\n0,1,2,3,oops\n")
+    assert main(["evaluate", str(p), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "bad.csv: line 2, column 5 (load_right_n): 'oops' is not a number" in err
+    assert main(["evaluate", str(tmp_path / "missing.csv")]) == 2
+    assert main(["evaluate", str(p), "--window", "-1", "1"]) == 2
+
+
+def test_demo_command(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "demo", "--out", str(tmp_path),
+                        "--rate", "200"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("delay +") == 8
+    assert (tmp_path / "demo.png").is_file() and (tmp_path / "demo_scores.json").is_file()
+
+
+def test_unheld_synthetic_subjects_meet_the_accuracy_target():
+    """Fresh subjects (seed never used in training): >= 95 % per transition in [-1.0, +1.5] s."""
+    from transition_detector import Detector
+    from transition_detector.evaluation import merge_scores, replay, score
+    from transition_detector.sources import synthetic_population
+
+    det = Detector.from_yaml()
+    scores = []
+    for rec in synthetic_population(6, seed=777):
+        rep = replay(rec, det)
+        scores.append(score(rec, rep.transitions, rep.mode, window=(1.0, 1.5)))
+    s = merge_scores(scores)
+    for name, ts in s.per.items():
+        assert ts.labelled >= 12 and ts.accuracy >= 95.0, (name, ts)
+    assert s.false_per_hour <= 1.0 or s.total_false <= 1

@@ -1,0 +1,59 @@
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from transition_detector import Detector, load_config
+from transition_detector.training import (ALGORITHMS, _predict, fit_all, interval_predict, model_to_intervals,
+                                          split_subjects)
+
+
+def _data(seed=0, n=400):
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([rng.normal(28, 3, n), rng.normal(58, 3, n // 8)])
+    y = np.concatenate([np.zeros(n, int), np.ones(n // 8, int)])
+    return x, y
+
+
+def test_every_algorithm_converts_to_intervals_that_decide_the_same():
+    x, y = _data()
+    models = fit_all(x, y, seed=0)
+    assert set(models) == set(ALGORITHMS)
+    rng = np.random.default_rng(1)
+    probe = np.concatenate([x, rng.uniform(-50, 150, 20000)])
+    for name, m in models.items():
+        iv = model_to_intervals(m, x)
+        agree = np.mean(interval_predict(iv, probe) == _predict(m, probe))
+        assert agree == 1.0, (name, iv, agree)
+
+
+def test_linear_cut_is_minus_b_over_w():
+    x, y = _data()
+    m = fit_all(x, y, seed=0)["logistic_regression"]
+    (lo, hi), = model_to_intervals(m, x)
+    assert hi == math.inf
+    assert lo == pytest.approx(-m.intercept_[0] / m.coef_[0][0])
+
+
+def test_split_is_by_subject_72_18_10():
+    subs = [f"S{i}" for i in range(50)]
+    tr, te, ho = split_subjects(subs, seed=0)
+    assert (len(tr), len(te), len(ho)) == (36, 9, 5)
+    assert not (set(tr) & set(te) or set(tr) & set(ho) or set(te) & set(ho))
+
+
+def test_train_command_writes_loadable_thresholds(tmp_path):
+    out = tmp_path / "cfg"
+    r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "train", "--synthetic", "8", "--seed", "3",
+                        "--repeats", "1", "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    doc = yaml.safe_load((out / "thresholds.yaml").read_text())
+    assert set(doc["classifiers"]) == {"walk_to_sit", "sit_to_walk", "walk_to_stair_ascent", "stair_ascent_to_walk",
+                                       "walk_to_stair_descent", "stair_descent_to_walk"}
+    assert "| walk_to_stair_ascent |" in (out / "training_report.md").read_text()
+    cfg = load_config(out / "thresholds.yaml")
+    for backend in ("threshold", "model"):
+        Detector(cfg, backend=backend)

@@ -1,0 +1,172 @@
+"""Reader for the Camargo et al. 2021 trials (J. Biomech. 119:110320, CC BY 4.0).
+
+A trial is three MATLAB tables with the same name in ``ik/``, ``fp/`` and
+``imu/`` (read with the ``mat-io`` package).  From them:
+
+* thigh angle = ``hip_flexion_{l,r} + pelvis_tilt`` (deg, flexion positive),
+  at the IK rate (200 Hz);
+* foot contact where no force plate sees the foot, by default from the
+  ankle's height (``pelvis_ty - L (cos(thigh) + cos(thigh + knee))``,
+  ``L = 0.43 m``, within 3 cm of its ground level) like the paper's
+  foot-height contact for its IMU data; or (``kinematic="knee"``) from the
+  knee (OpenSim's knee angle is negative in flexion): the swing starts when knee flexion rises
+  through 35 deg (toe-off is at ~35-40 deg of flexion) and the foot lands
+  50 ms after the knee's terminal-swing extension (the knee reaches its
+  extension just before initial contact).  The 50 ms was read off these same
+  trials' force plates (median lead of the knee minimum over 36 plate strikes:
+  55 ms), so it is calibrated in-sample.  Measured against the plates, the
+  knee contact's heel strikes are closer (median |error| 20 ms against
+  130 ms) but it gives more false transitions at gait start and stop (see
+  docs/RESULTS.md);
+* where a force plate sees a foot (each plate interval above 20 N is given to
+  the foot whose kinematic contact onset is nearest), that stance's load is the
+  plate's vertical force, so those heel strikes are the plates' own;
+* elsewhere the load is half the body weight during kinematic contact (body
+  weight = median total plate force while loaded).
+
+The whole trial is level-ground walking and standing: the label is ``walk``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import RecordingError
+from .modes import Mode
+from .recording import Recording
+
+__all__ = ["read_camargo", "PLATE_COLUMNS", "plate_onsets"]
+
+PLATE_COLUMNS = ("Treadmill_R_vy", "Treadmill_L_vy", "FP1_vy", "FP2_vy", "FP3_vy", "FP4_vy", "FP5_vy", "FP6_vy")
+PLATE_ON_N = 20.0
+
+
+def _load(path: Path):
+    try:
+        import matio
+    except ImportError as err:  # pragma: no cover
+        raise RecordingError("reading Camargo .mat tables needs the 'mat-io' package") from err
+    try:
+        return matio.load_from_mat(str(path))["data"]
+    except FileNotFoundError:
+        raise RecordingError(f"{path}: missing (a Camargo trial needs ik/, fp/ and imu/ files)") from None
+    except Exception as err:
+        raise RecordingError(f"{path}: cannot read MATLAB table: {err}") from err
+
+
+def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) index pairs of the runs of True."""
+    m = np.concatenate([[False], mask, [False]]).astype(int)
+    d = np.diff(m)
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+def _knee_contact(t: np.ndarray, flex: np.ndarray, swing_deg: float, hs_lag_s: float) -> np.ndarray:
+    """Contact from the knee: swing starts when flexion rises through
+    ``swing_deg``; the foot lands ``hs_lag_s`` after the knee's terminal-swing
+    extension (the first flexion minimum below 20 deg after the swing)."""
+    c = np.ones(len(t), dtype=bool)
+    swing_from = None
+    for i in range(1, len(t) - 1):
+        if swing_from is None:
+            if flex[i] > swing_deg >= flex[i - 1]:
+                swing_from = i
+        elif flex[i] < 20.0 and flex[i] <= flex[i - 1] and flex[i] <= flex[i + 1]:
+            end = int(np.searchsorted(t, t[i] + hs_lag_s))
+            c[swing_from:end] = False
+            swing_from = None
+    if swing_from is not None:
+        c[swing_from:] = False
+    return c
+
+
+def _foot_height_contact(t, theta_deg, knee_deg, pelvis_y, on_m: float) -> np.ndarray:
+    """Contact from the ankle's height: ``pelvis_ty - L (cos(thigh) + cos(thigh + knee))``
+    with ``L = 0.43 m``, within ``on_m`` of its ground level (5th percentile),
+    with 1 cm of hysteresis."""
+    th = np.radians(theta_deg)
+    h = pelvis_y - 0.43 * (np.cos(th) + np.cos(th + np.radians(knee_deg)))
+    ground = np.percentile(h, 5)
+    c = np.zeros(len(h), dtype=bool)
+    state = bool(h[0] < ground + on_m)
+    for i, v in enumerate(h):
+        if state and v > ground + on_m + 0.01:
+            state = False
+        elif not state and v < ground + on_m:
+            state = True
+        c[i] = state
+    return c
+
+
+def plate_onsets(rec: Recording) -> list[tuple[float, str]]:
+    """Heel strikes the force plates saw: (time s, leg), from ``read_camargo``."""
+    return list(rec.meta.get("plate_heel_strikes", []))
+
+
+def read_camargo(ik_path: str | Path, contact: str = "plates", kinematic: str = "foot_height") -> Recording:
+    """Read one trial, given the path of its ``ik/<trial>.mat`` file.
+
+    ``contact="plates"`` uses the plates where they see a foot and kinematic
+    contact elsewhere; ``contact="kinematic"`` ignores the plates (to measure
+    how good the kinematic contact alone is).  ``kinematic`` picks the
+    contact signal where no plate sees the foot: ``foot_height`` (default) or
+    ``knee``.
+    """
+    ik_path = Path(ik_path)
+    if contact not in ("plates", "kinematic"):
+        raise RecordingError(f"contact: {contact!r}; allowed: plates, kinematic")
+    if kinematic not in ("foot_height", "knee"):
+        raise RecordingError(f"kinematic: {kinematic!r}; allowed: foot_height, knee")
+    root = ik_path.parent.parent
+    ik = _load(ik_path)
+    fp = _load(root / "fp" / ik_path.name)
+    for col in ("Header", "pelvis_tilt", "pelvis_ty", "hip_flexion_l", "hip_flexion_r", "knee_angle_l", "knee_angle_r"):
+        if col not in ik.columns:
+            raise RecordingError(f"{ik_path}: column {col!r} missing from the IK table")
+    t = ik["Header"].to_numpy(dtype=float)
+    tilt = ik["pelvis_tilt"].to_numpy(dtype=float)
+    theta = {leg: ik[f"hip_flexion_{leg[0]}"].to_numpy(dtype=float) + tilt for leg in ("left", "right")}
+    knee = {leg: ik[f"knee_angle_{leg[0]}"].to_numpy(dtype=float) for leg in ("left", "right")}
+    if kinematic == "knee":
+        kin = {leg: _knee_contact(t, -knee[leg], 35.0, 0.05) for leg in ("left", "right")}
+    else:
+        pel_y = ik["pelvis_ty"].to_numpy(dtype=float)
+        kin = {leg: _foot_height_contact(t, theta[leg], knee[leg], pel_y, 0.03) for leg in ("left", "right")}
+    tf = fp["Header"].to_numpy(dtype=float)
+    plates = {c: np.interp(t, tf, fp[c].to_numpy(dtype=float)) for c in PLATE_COLUMNS if c in fp.columns}
+    total = sum(plates.values()) if plates else np.zeros(len(t))
+    loaded = total[total > 200.0]
+    bw = float(np.median(loaded)) if len(loaded) > 20 else 700.0
+    loads = {leg: np.where(kin[leg], bw / 2, 0.0) for leg in ("left", "right")}
+    onsets: list[tuple[float, str]] = []
+    if contact == "plates":
+        kin_on = {leg: [s for s, _ in _intervals(kin[leg])] for leg in ("left", "right")}
+        for col, f in plates.items():
+            for s, e in _intervals(f > PLATE_ON_N):
+                if e - s < 10:  # < 50 ms: a touch, not a stance
+                    continue
+                best = None
+                for leg in ("left", "right"):
+                    for ks in kin_on[leg]:
+                        d = abs(t[ks] - t[s])
+                        if d < 0.25 and (best is None or d < best[0]):
+                            best = (d, leg)
+                if best is None:
+                    continue
+                leg = best[1]
+                # the whole kinematic stance that overlaps the plate takes the plate's force
+                seg = [(a, b) for a, b in _intervals(kin[leg]) if a < e and t[b - 1] > t[s] - 0.3]
+                lo = min([s] + [a for a, _ in seg])
+                hi = max([e] + [b for _, b in seg])
+                loads[leg][lo:hi] = f[lo:hi]
+                if s > 0 and f[s - 1] <= PLATE_ON_N:
+                    onsets.append((float(t[s]), leg))
+    name = ik_path.stem
+    return Recording(
+        t, theta["left"], theta["right"], loads["left"], loads["right"],
+        mode=np.full(len(t), int(Mode.WALK), dtype=np.int8), name=name, subject="camargo-AB",
+        meta={"source": "camargo2021", "body_weight_n": bw, "plate_heel_strikes": sorted(onsets),
+              "contact": contact},
+    )
