@@ -1,4 +1,4 @@
-"""``transition-detector`` command line: demo, simulate, train, evaluate, benchmark."""
+"""``transition-detector`` command line: demo, simulate, train, evaluate."""
 
 from __future__ import annotations
 
@@ -65,21 +65,13 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(e)
 
-    b = sub.add_parser("benchmark", help="time threshold vs model per classifier and per detector step")
-    b.add_argument("--quick", action="store_true", help="small counts, for tests")
-    b.add_argument("--json", metavar="PATH")
-    b.add_argument("--plot", metavar="PNG")
-    b.add_argument("--no-ros", action="store_true", help="skip the through-ROS measurements")
-    b.add_argument("--no-callgrind", action="store_true", help="skip instruction counting under valgrind")
-    _add_config_args(b)
     return ap
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"demo": _demo, "simulate": _simulate, "train": _train, "evaluate": _evaluate,
-                "benchmark": _benchmark}[args.cmd](args)
+        return {"demo": _demo, "simulate": _simulate, "train": _train, "evaluate": _evaluate}[args.cmd](args)
     except TransitionDetectorError as err:
         print(f"transition-detector {args.cmd}: error: {err}", file=sys.stderr)
         return 2
@@ -323,12 +315,6 @@ def _evaluate(args) -> int:
     for p in plots:
         print(f"plot {p}")
     return 1 if mismatches else 0
-
-
-def _benchmark(args) -> int:
-    from .benchmark import run_benchmark
-
-    return run_benchmark(args)
 
 
 if __name__ == "__main__":  # pragma: no cover
