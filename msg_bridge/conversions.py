@@ -1,0 +1,139 @@
+"""Pure conversions between ROS 2 messages and the core's values, both ways.
+
+SI units on every topic (REP 103): joint positions in rad, velocities in
+rad/s, forces in N, stamps as ``builtin_interfaces/Time``.  The core works in
+degrees and seconds; the conversion happens here and nowhere else.  Functions
+raise ``ValueError`` on messages they cannot interpret (unknown mode, missing
+joint), never return a guess.
+"""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import WrenchStamped
+from lifecycle_msgs.msg import State, TransitionEvent
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from transition_detector.modes import Mode, Transition, transition_name
+
+__all__ = [
+    "JOINT_NAMES",
+    "time_to_ns",
+    "ns_to_time",
+    "time_to_s",
+    "joint_state_to_thighs",
+    "thighs_to_joint_state",
+    "wrench_to_load",
+    "load_to_wrench",
+    "mode_to_msg",
+    "msg_to_mode",
+    "transition_to_msg",
+    "msg_to_transition",
+]
+
+#: Joint names of the eWalk's hips in ``/ewalk/joint_states``.
+JOINT_NAMES = ("left_hip", "right_hip")
+
+_DEG = 180.0 / math.pi
+_RAD = math.pi / 180.0
+
+
+def time_to_ns(t: Time) -> int:
+    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+def ns_to_time(ns: int) -> Time:
+    if ns < 0:
+        raise ValueError(f"stamp {ns} ns is negative")
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def time_to_s(t: Time) -> float:
+    return t.sec + t.nanosec * 1e-9
+
+
+def joint_state_to_thighs(msg: JointState, names: tuple[str, str] = JOINT_NAMES) -> tuple[int, float, float]:
+    """``(stamp_ns, thigh_left_deg, thigh_right_deg)``; raises if a joint is missing."""
+    try:
+        il = msg.name.index(names[0])
+        ir = msg.name.index(names[1])
+    except ValueError:
+        raise ValueError(f"JointState lacks joint {names!r}: has {list(msg.name)!r}") from None
+    pos = msg.position
+    if len(pos) <= max(il, ir):
+        raise ValueError(f"JointState has {len(pos)} positions for {len(msg.name)} names")
+    return time_to_ns(msg.header.stamp), pos[il] * _DEG, pos[ir] * _DEG
+
+
+def thighs_to_joint_state(
+    stamp_ns: int,
+    thigh_left_deg: float,
+    thigh_right_deg: float,
+    vel_left_dps: float = math.nan,
+    vel_right_dps: float = math.nan,
+    frame_id: str = "",
+    msg: JointState | None = None,
+) -> JointState:
+    """Build (or refill ``msg``) a JointState in rad and rad/s."""
+    m = msg if msg is not None else JointState()
+    m.header.stamp = ns_to_time(stamp_ns)
+    m.header.frame_id = frame_id
+    m.name = list(JOINT_NAMES)
+    m.position = [thigh_left_deg * _RAD, thigh_right_deg * _RAD]
+    if math.isnan(vel_left_dps) and math.isnan(vel_right_dps):
+        m.velocity = []
+    else:
+        m.velocity = [vel_left_dps * _RAD, vel_right_dps * _RAD]
+    m.effort = []
+    return m
+
+
+def wrench_to_load(msg: WrenchStamped) -> tuple[int, float]:
+    """``(stamp_ns, vertical load N)`` from ``force.z``."""
+    return time_to_ns(msg.header.stamp), float(msg.wrench.force.z)
+
+
+def load_to_wrench(stamp_ns: int, load_n: float, frame_id: str = "", msg: WrenchStamped | None = None) -> WrenchStamped:
+    m = msg if msg is not None else WrenchStamped()
+    m.header.stamp = ns_to_time(stamp_ns)
+    m.header.frame_id = frame_id
+    m.wrench.force.z = float(load_n)
+    return m
+
+
+def mode_to_msg(mode: Mode) -> String:
+    return String(data=Mode(mode).label)
+
+
+def msg_to_mode(msg: String) -> Mode:
+    """Raises ``ValueError`` naming the allowed labels on anything else."""
+    return Mode.from_label(msg.data)
+
+
+def transition_to_msg(tr: Transition, stamp_ns: int) -> TransitionEvent:
+    """``lifecycle_msgs/TransitionEvent`` used as a plain state-machine event
+    (not a lifecycle node's own): ``timestamp`` = stamp (ns) of the sensor
+    sample that caused it, states labelled with the mode names, ids = ``Mode``
+    values, ``transition.label`` like ``walk_to_stair_ascent``."""
+    m = TransitionEvent()
+    m.timestamp = int(stamp_ns)
+    m.transition.id = 0
+    m.transition.label = tr.name
+    m.start_state = State(id=int(tr.source), label=tr.source.label)
+    m.goal_state = State(id=int(tr.target), label=tr.target.label)
+    return m
+
+
+def msg_to_transition(msg: TransitionEvent) -> tuple[int, Mode, Mode]:
+    """``(stamp_ns, source, target)``; checks ids, labels and name agree."""
+    src = Mode.from_label(msg.start_state.label)
+    dst = Mode.from_label(msg.goal_state.label)
+    if msg.start_state.id != int(src) or msg.goal_state.id != int(dst):
+        raise ValueError(f"TransitionEvent ids {msg.start_state.id}->{msg.goal_state.id} do not match labels "
+                         f"{src.label}->{dst.label}")
+    if msg.transition.label and msg.transition.label != transition_name(src, dst):
+        raise ValueError(f"TransitionEvent label {msg.transition.label!r} does not match {src.label}->{dst.label}")
+    return int(msg.timestamp), src, dst
