@@ -27,6 +27,7 @@ setup(
     entry_points={
         "console_scripts": [
             "transition-detector = transition_detector.cli:main",
+            "detector = transition_detector.nodes.detector_node:main",
         ],
     },
 )

@@ -1,0 +1,114 @@
+"""The detector node in its own process, fed over DDS on loopback."""
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data  # noqa: E402
+
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from lifecycle_msgs.msg import TransitionEvent  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+import msg_bridge as mb  # noqa: E402
+from transition_detector import Detector  # noqa: E402
+from transition_detector.evaluation import replay  # noqa: E402
+from transition_detector.synth import Subject, simulate  # noqa: E402
+
+pytestmark = pytest.mark.timeout(120)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _env():
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(100 + os.getpid() % 100)
+    return env
+
+
+def _wait(executor, cond, budget=15.0):
+    end = time.monotonic() + budget
+    while time.monotonic() < end:
+        if cond():
+            return True
+        executor.spin_once(timeout_sec=0.05)
+    return cond()
+
+
+def _stop(proc):
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(timeout=5)
+
+
+def test_detector_node_across_processes_matches_offline_replay():
+    env = _env()
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    rec = simulate("stand:1.5,walk:4,stairs_up:4,walk:4,stairs_down:4,walk:3", Subject(name="ros", rate_hz=200.0),
+                   seed=5)
+    offline = replay(rec, Detector.from_yaml()).transitions
+    assert [t.name for t in offline] == ["walk_to_stair_ascent", "stair_ascent_to_walk",
+                                         "walk_to_stair_descent", "stair_descent_to_walk"]
+    proc = subprocess.Popen([sys.executable, "-m", "transition_detector.nodes.detector_node"], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        node = rclpy.create_node("feeder", context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        pj = node.create_publisher(JointState, "/ewalk/joint_states", qos_profile_sensor_data)
+        pl = node.create_publisher(WrenchStamped, "/ewalk/insole/left", qos_profile_sensor_data)
+        pr = node.create_publisher(WrenchStamped, "/ewalk/insole/right", qos_profile_sensor_data)
+        got, modes = [], []
+        node.create_subscription(TransitionEvent, "/locomotion/transition", got.append,
+                                 QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
+        node.create_subscription(String, "/locomotion/mode", lambda m: modes.append(m.data), LATCHED)
+        assert _wait(ex, lambda: pj.get_subscription_count() > 0 and pl.get_subscription_count() > 0
+                     and pr.get_subscription_count() > 0 and node.count_publishers("/locomotion/mode") > 0), \
+            "detector node never matched"
+        assert _wait(ex, lambda: modes == ["walk"]), modes  # latched initial mode
+        t_start = time.monotonic()
+        for i, (t, thl, thr, ll, lr) in enumerate(rec.rows()):
+            ns = int(round(t * 1e9)) + 1_000_000_000
+            pl.publish(mb.load_to_wrench(ns, ll))
+            pr.publish(mb.load_to_wrench(ns, lr))
+            pj.publish(mb.thighs_to_joint_state(ns, thl, thr))
+            # 4x real time, pacing against the wall clock
+            while time.monotonic() - t_start < t / 4:
+                ex.spin_once(timeout_sec=0.0005)
+        assert _wait(ex, lambda: len(got) >= len(offline), budget=10.0)
+        live = [(m.timestamp, m.transition.label) for m in got]
+        want = [(int(round(t.t_s * 1e9)) + 1_000_000_000, t.name) for t in offline]
+        assert [n for _, n in live] == [n for _, n in want]
+        # loads and joints travel on separate topics: a load may arrive just after
+        # its joint sample, so the node may decide one sample (5 ms) later
+        assert all(0 <= a - b <= 5_000_000 for (a, _), (b, _) in zip(live, want)), (live, want)
+        assert modes[-1] == "walk" and len(modes) == 1 + len(offline)
+        # a late subscriber gets the current mode
+        late = []
+        node2 = rclpy.create_node("late", context=ctx)
+        ex.add_node(node2)
+        node2.create_subscription(String, "/locomotion/mode", lambda m: late.append(m.data), LATCHED)
+        assert _wait(ex, lambda: late == ["walk"])
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        _stop(proc)
+    assert proc.returncode is not None
+
+
+def test_bad_parameter_is_rejected_with_its_message():
+    env = _env()
+    out = subprocess.run([sys.executable, "-m", "transition_detector.nodes.detector_node", "--ros-args",
+                          "-p", "backend:=turbo"], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
+    assert "backend: 'turbo' unknown; allowed: threshold, model" in out.stdout + out.stderr
