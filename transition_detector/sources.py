@@ -44,7 +44,7 @@ class Progress:
 
 
 def expand_inputs(paths: Sequence[str]) -> list[Path]:
-    """Files and folders -> recordings: CSV files, rosbag2 folders, Camargo trials."""
+    """Files and folders -> recordings: CSV files, Camargo trials (rosbag2 folders are recognised and refused)."""
     out: list[Path] = []
     for s in paths:
         p = Path(s)
@@ -68,9 +68,7 @@ def expand_inputs(paths: Sequence[str]) -> list[Path]:
 def load_input(p: Path) -> Recording:
     """Read one input of any supported kind."""
     if p.is_dir() and (p / "metadata.yaml").is_file() or p.suffix == ".mcap":
-        from .bag import read_bag  # needs rosbags
-
-        return read_bag(p).recording
+        raise RecordingError(f"{p}: rosbag2 replay is not supported yet (issue 3); export a recording CSV")
     if p.suffix == ".mat":
         from .camargo import read_camargo
 
