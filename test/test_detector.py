@@ -50,12 +50,17 @@ def test_threshold_and_model_backends_identical_on_long_recordings():
     assert n_events > 300
 
 
+def _stand(det, n, dt, t=0.0):
+    """Feed ``n`` quiet-standing samples ``dt`` apart after ``t``; returns the last stamp."""
+    for _ in range(n):
+        t += dt
+        det.update(t, 5.0, 5.0, 350.0, 350.0)
+    return t
+
+
 def test_bad_samples_are_counted_not_raised():
     det = Detector.from_yaml()
-    t = 0.0
-    for _ in range(200):
-        t += 0.005
-        det.update(t, 5.0, 5.0, 350.0, 350.0)
+    t = _stand(det, 200, 0.005)
     assert not det.stale
     before = det.samples
     assert det.update(t + 0.005, math.nan, 5.0, 350.0, 350.0) is None
@@ -75,10 +80,7 @@ def test_bad_samples_are_counted_not_raised():
 
 def test_gap_makes_mode_stale_until_resynced():
     det = Detector.from_yaml()
-    t = 0.0
-    for _ in range(100):
-        t += 0.01
-        det.update(t, 5.0, 5.0, 350.0, 350.0)
+    t = _stand(det, 100, 0.01)
     assert not det.stale
     t += 0.5  # longer than max_gap_s
     det.update(t, 5.0, 5.0, 350.0, 350.0)

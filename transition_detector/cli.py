@@ -267,17 +267,11 @@ def _evaluate(args) -> int:
         rep = replay(rec, det, keep_events=want_events)
         sc = score(rec, rep.transitions, rep.mode, window=window)
         scores.append(sc)
-        live = getattr(rec, "meta", {}).get("live_transitions")
         entry = {"recording": rec.name, "samples": len(rec), "duration_s": round(rec.duration_s, 3),
                  "labelled": len(rec.changes()), "detected": [
                      {"t_s": round(t.t_s, 6), "transition": t.name, "leg": t.leg, "feature": t.feature,
                       "value": round(t.value, 4)} for t in rep.transitions],
                  "rejected": rep.rejected}
-        if live is not None:
-            same = [(round(t.t_s, 6), t.name) for t in rep.transitions] == [(round(a, 6), b) for a, b in live]
-            entry["live_agrees_with_replay"] = same
-            print(f"{rec.name}: live detector output in the bag {'AGREES' if same else 'DISAGREES'} with the replay "
-                  f"({len(live)} live, {len(rep.transitions)} replayed transitions)")
         if other is not None:
             rep2 = replay(rec, other)
             a = [tuple(t) for t in rep.transitions]

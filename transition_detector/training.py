@@ -80,19 +80,17 @@ def label_events(rec, rows: Sequence[EventRow], max_after_s: float = 2.0) -> dic
     for spec in TRANSITIONS:
         by_source.setdefault((spec.source, spec.event), []).append(spec)
     spec_of = {(s.source, s.target): s for s in TRANSITIONS}
-    positives: set[int] = set()
     changes = rec.changes()
     for k, c in enumerate(changes):
         spec = spec_of.get((c.source, c.target))
         if spec is None:
             continue
         end = changes[k + 1].t_s if k + 1 < len(changes) else math.inf
-        for j, r in enumerate(rows):
+        for r in rows:
             if r.kind == spec.event and c.t_s <= r.t_s < min(end, c.t_s + max_after_s) and math.isfinite(r.value):
                 out[spec.name].append((r.value, 1, r))
-                positives.add(j)
                 break
-    for j, r in enumerate(rows):
+    for r in rows:
         if not math.isfinite(r.value):
             continue
         for spec in by_source.get((r.truth, r.kind), ()):
