@@ -22,6 +22,7 @@ detector:
   standing_ends_stairs: 1.0
   load_negative_tolerance_n: 5.0
   one_step_rule: 1.0
+  descent_icf2_exit: 0.0
   level_contra_deg: -5.0
   level_contra_ascent_deg: -11.0
   stair_hysteresis_deg: 3.0

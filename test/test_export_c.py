@@ -101,9 +101,12 @@ def test_export_writes_one_c99_source_and_header_without_allocation_or_libm(tmp_
         assert api in hdr
     for word in ("malloc", "calloc", "realloc", "free(", "printf"):
         assert word not in src
-    # the packaged cuts are baked in exactly
+    # the packaged cuts are baked in exactly (SD->W's only when the paper's ICF-2 exit is on)
     cfg = load_config(None)
     for c in cfg.classifiers.values():
+        if c.name == "stair_descent_to_walk" and not cfg.events.descent_icf2_exit:
+            assert "dec_stair_descent_to_walk" not in src
+            continue
         for lo, hi in c.intervals:
             for v in (lo, hi):
                 if math.isfinite(v):
@@ -290,7 +293,8 @@ def test_another_thresholds_file_with_multi_interval_cuts_and_other_options(tmp_
     data["classifiers"]["stair_descent_to_walk"]["intervals"] = [[-math.inf, 5.0], [6.0, 10.5]]
     data["classifiers"]["sit_to_walk"]["intervals"] = [[-math.inf, math.inf]]
     data["detector"].update(standing_reference=0.0, level_contra_deg=-60.0, stand_rise_deg=0.0, adapt_min_strides=5.0,
-                            one_step_rule=0.0, standing_ends_stairs=0.0, sit_boundary_deg=40.0)
+                            one_step_rule=0.0, standing_ends_stairs=0.0, sit_boundary_deg=40.0,
+                            descent_icf2_exit=1.0)  # the paper's SD->W, exported as well
     path = tmp_path / "alt.yaml"
     path.write_text(yaml.safe_dump(data))
     c_path, _ = export_c(path, tmp_path / "c", name="alt_detector")

@@ -112,6 +112,13 @@ PARAMETERS: dict[str, ParamSpec] = {
         "1: after a transition, a gait event decides again only if its swing began after that transition (one "
         "step in the new mode: no SA->W and W->SD on the same step off the top stair); 0: off",
     ),
+    "descent_icf2_exit": ParamSpec(
+        0.0, 0.0, 1.0, "flag",
+        "1: the paper's SD->W (ICF-2 at heel strike) ends stair descent; 0: stair descent ends at the first "
+        "heel strike whose other thigh trails behind (level_contra_deg) or at quiet standing. The first floor step "
+        "is a descent step to the thigh, and a contact seen early shrinks every descent step's ICF-2 to a floor "
+        "step's: the paper's exit then fires mid-flight (docs/DESIGN.md, \"Real wearers\")",
+    ),
     "level_contra_deg": ParamSpec(
         -5.0, -60.0, 60.0, "deg",
         "in stair descent, a heel strike with the other thigh this far or more behind its standing angle (the "
@@ -187,7 +194,7 @@ PARAMETERS: dict[str, ParamSpec] = {
 }
 
 #: Keys that are 0/1 flags.
-FLAGS = ("standing_reference", "standing_ends_stairs", "one_step_rule", "posture_mode")
+FLAGS = ("standing_reference", "standing_ends_stairs", "one_step_rule", "descent_icf2_exit", "posture_mode")
 
 
 def _check_scalar(section: str, key: str, value: Any) -> float:
@@ -225,6 +232,7 @@ class EventConfig:
     standing_ends_stairs: float = PARAMETERS["standing_ends_stairs"].default
     load_negative_tolerance_n: float = PARAMETERS["load_negative_tolerance_n"].default
     one_step_rule: float = PARAMETERS["one_step_rule"].default
+    descent_icf2_exit: float = PARAMETERS["descent_icf2_exit"].default
     level_contra_deg: float = PARAMETERS["level_contra_deg"].default
     level_contra_ascent_deg: float = PARAMETERS["level_contra_ascent_deg"].default
     stair_hysteresis_deg: float = PARAMETERS["stair_hysteresis_deg"].default

@@ -297,6 +297,8 @@ class Detector:
             decide = make_decider(cfg, backend)
             gates = tuple((g.feature, make_decider(g, backend)) for g in cfg.gates)
             self._deciders[spec.name] = decide
+            if spec.source is Mode.STAIR_DESCENT and not ev.descent_icf2_exit:
+                continue  # SD->W by the level-step rule and quiet standing only (descent_icf2_exit)
             rules[spec.source].append((int(spec.event), spec.feature, decide, spec.target, cfg, gates))
         # stair exits also need the feature clearly on the walking side of the entry cut (hysteresis)
         entry = {}

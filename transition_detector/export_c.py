@@ -113,6 +113,8 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
     for spec in TRANSITIONS:
         cfg = config.classifiers[spec.name]
         gates = [(g.feature, g.intervals) for g in cfg.gates]
+        if spec.source is Mode.STAIR_DESCENT and not ev.descent_icf2_exit:
+            continue  # as Detector.__init__: SD->W by the level-step rule and quiet standing only
         rules[spec.source].append([spec, cfg, gates])
     entry = {}
     for spec in TRANSITIONS:
@@ -160,7 +162,10 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
 
     # -- deciders and nearest thresholds ---------------------------------------------------
     funcs = []
+    used = {r[0].name for m in Mode for r in rules[m]}
     for spec in TRANSITIONS:
+        if spec.name not in used:
+            continue
         cfg = config.classifiers[spec.name]
         n = _cname(spec.name)
         funcs.append(f"/* {spec.name}: {spec.feature} in {list(cfg.intervals)} */\n"
