@@ -101,12 +101,9 @@ def test_export_writes_one_c99_source_and_header_without_allocation_or_libm(tmp_
         assert api in hdr
     for word in ("malloc", "calloc", "realloc", "free(", "printf"):
         assert word not in src
-    # the packaged cuts are baked in exactly (SD->W's only when the paper's ICF-2 exit is on)
+    # the packaged cuts are baked in exactly
     cfg = load_config(None)
     for c in cfg.classifiers.values():
-        if c.name == "stair_descent_to_walk" and not cfg.events.descent_icf2_exit:
-            assert "dec_stair_descent_to_walk" not in src
-            continue
         for lo, hi in c.intervals:
             for v in (lo, hi):
                 if math.isfinite(v):

@@ -273,6 +273,7 @@ class Detector:
         self._split = ev.sit_max_split_deg
         self._sit_rate = ev.sit_max_rate_dps
         self._one_step = bool(ev.one_step_rule)
+        self._icf2_exit = bool(ev.descent_icf2_exit)
         self._level_contra = {
             Mode.STAIR_DESCENT: ev.level_contra_deg if ev.level_contra_deg > -60.0 else -math.inf,
             Mode.STAIR_ASCENT: ev.level_contra_ascent_deg if ev.level_contra_ascent_deg > -60.0 else -math.inf,
@@ -297,8 +298,6 @@ class Detector:
             decide = make_decider(cfg, backend)
             gates = tuple((g.feature, make_decider(g, backend)) for g in cfg.gates)
             self._deciders[spec.name] = decide
-            if spec.source is Mode.STAIR_DESCENT and not ev.descent_icf2_exit:
-                continue  # SD->W by the level-step rule and quiet standing only (descent_icf2_exit)
             rules[spec.source].append((int(spec.event), spec.feature, decide, spec.target, cfg, gates))
         # stair exits also need the feature clearly on the walking side of the entry cut (hysteresis)
         entry = {}
@@ -707,6 +706,10 @@ class Detector:
         return self._left.seat, self._right.seat
 
     def _decide(self, t_s: float, leg: _Leg, ev: int) -> Transition | None:
+        if self._mode is Mode.STAIR_DESCENT and not (self._icf2_exit or self._left.dead or self._right.dead):
+            # the descent ends at the level step (_level_step) or at quiet standing; with an insole
+            # dead, half the heel strikes are gone and the paper's ICF-2 exit on the live leg is kept
+            return None
         for bit, feature, decide, target, cfg, gates in self._active:
             if ev & bit:
                 if self._one_step and bit != _CROSS and leg.t_swing <= self._t_last:

@@ -113,8 +113,6 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
     for spec in TRANSITIONS:
         cfg = config.classifiers[spec.name]
         gates = [(g.feature, g.intervals) for g in cfg.gates]
-        if spec.source is Mode.STAIR_DESCENT and not ev.descent_icf2_exit:
-            continue  # as Detector.__init__: SD->W by the level-step rule and quiet standing only
         rules[spec.source].append([spec, cfg, gates])
     entry = {}
     for spec in TRANSITIONS:
@@ -155,17 +153,14 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
         ("TOL", ev.fault_load_tol_n),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
-               ("ONE_STEP", int(bool(ev.one_step_rule))), ("POSTURE", int(bool(ev.posture_mode))),
+               ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))), ("POSTURE", int(bool(ev.posture_mode))),
                ("ADAPT_N", int(ev.adapt_min_strides))]
     params = "".join(f"static const double P_{k} = {_d(v)};\n" for k, v in consts)
     params += "".join(f"#define P_{k} {v}\n" for k, v in iconsts)
 
     # -- deciders and nearest thresholds ---------------------------------------------------
     funcs = []
-    used = {r[0].name for m in Mode for r in rules[m]}
     for spec in TRANSITIONS:
-        if spec.name not in used:
-            continue
         cfg = config.classifiers[spec.name]
         n = _cname(spec.name)
         funcs.append(f"/* {spec.name}: {spec.feature} in {list(cfg.intervals)} */\n"
@@ -175,6 +170,8 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
     cases = []
     for m in Mode:
         body = []
+        if m is Mode.STAIR_DESCENT and rules[m]:  # as Detector._decide (descent_icf2_exit)
+            body.append("        if (!P_ICF2_EXIT && !s->left.dead && !s->right.dead)\n            break;\n")
         for spec, cfg, gates in rules[m]:
             n = _cname(spec.name)
             bit = _BIT_C[spec.event]
