@@ -12,17 +12,23 @@ Thigh angles are NaN until that thigh has been aligned on ``align_hold_s``
 of quiet standing: the caller publishes nothing until both are aligned.
 Accelerations come in m/s^2 (sensor_msgs/Imu, REP 145) and are divided by
 g here; angular rates in rad/s.
+
+The IMUs are not polled: their samples arrive as messages at their own times,
+so the caller feeds :meth:`ImuHips.thigh_sample`/:meth:`ImuHips.shank_sample`
+instead of calling a ``read()``.  :class:`ImuConfig` is checked like every
+driver's configuration (:class:`~.base.DriverConfigError` naming the parameter).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Sequence
 
 from ..imu import G, GyroContact, ThighAngle, axis_vector
-from . import DriverError
+from .base import DriverConfigError
 
-__all__ = ["ImuHips"]
+__all__ = ["ImuConfig", "ImuHips"]
 
 LEGS = ("left", "right")
 
@@ -40,8 +46,8 @@ class ImuHips:
             self.thigh = [ThighAngle(a[0], a[1], standing_deg=standing_deg, backend=backend, rate_hz=rate_hz)
                           for a in ta]
             self.flex = [axis_vector(a[1]) for a in ta]
-        except ValueError as err:
-            raise DriverError(f"imu: {err}") from None
+        except (ValueError, TypeError) as err:
+            raise DriverConfigError(f"imu: {err}") from None
         self.shank_axis = sa
         self.contact = [GyroContact(load_n=load_n), GyroContact(load_n=load_n)]
         self.angle = [math.nan, math.nan]
@@ -49,6 +55,11 @@ class ImuHips:
         self.t_thigh = [math.nan, math.nan]
         self.load = [float(load_n), float(load_n)]
         self.backend = self.thigh[0].backend
+
+    @classmethod
+    def from_config(cls, config: ImuConfig) -> ImuHips:
+        c = config
+        return cls(c.thigh_axes, c.shank_axis, c.standing_deg, c.load_n, "tilt", c.rate_hz)
 
     @property
     def aligned(self) -> bool:
@@ -73,3 +84,41 @@ class ImuHips:
         w = s[0] * float(gyr_rad_s[0]) + s[1] * float(gyr_rad_s[1]) + s[2] * float(gyr_rad_s[2])
         self.load[leg] = self.contact[leg].update(t_s, w)
         return self.load[leg]
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    """The ``imu`` driver's settings (the bridge's ``imu_*`` parameters and ``rate_hz``).
+
+    Checked when built: four topic names (left thigh, right thigh, left shank,
+    right shank), two thigh axes (distal, flexion) that differ, a shank axis, a
+    finite standing angle and a load > 0.
+    """
+
+    topics: tuple[str, ...] = ("/imu/thigh_left", "/imu/thigh_right", "/imu/shank_left", "/imu/shank_right")
+    thigh_axes: tuple[str, ...] = ("+x", "+z")
+    shank_axis: str = "+z"
+    standing_deg: float = 5.0
+    load_n: float = 350.0
+    rate_hz: float = 200.0
+
+    def __post_init__(self) -> None:
+        topics = tuple(self.topics)
+        if len(topics) != 4 or not all(isinstance(t, str) and t for t in topics):
+            raise DriverConfigError(f"imu_topics: {list(topics)}; need 4 topics (thigh left, thigh right, "
+                                    "shank left, shank right)")
+        axes = tuple(self.thigh_axes)
+        if len(axes) != 2:
+            raise DriverConfigError(f"imu_thigh_axes: {list(axes)}; need 2 axis names (distal, flexion)")
+        for name, v in (("imu_thigh_axes", axes[0]), ("imu_thigh_axes", axes[1]), ("imu_shank_axis", self.shank_axis)):
+            try:
+                axis_vector(v)
+            except ValueError as err:
+                raise DriverConfigError(f"{name}: {err}") from None
+        if not math.isfinite(self.standing_deg):
+            raise DriverConfigError(f"imu_standing_deg: {self.standing_deg!r}; must be finite")
+        if not (math.isfinite(self.load_n) and self.load_n > 0):
+            raise DriverConfigError(f"imu_load_n: {self.load_n!r}; must be > 0")
+        object.__setattr__(self, "topics", topics)
+        object.__setattr__(self, "thigh_axes", axes)
+        ImuHips.from_config(self)  # the filters' own checks (distal and flexion axes differ, ...)

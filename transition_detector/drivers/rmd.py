@@ -14,8 +14,9 @@ The joint angle is ``direction * angle / gear_ratio - zero_deg``: ``gear_ratio``
 is any transmission between the motor's output shaft and the hip (1 on the
 eWalk's direct drive), ``direction`` +1/-1 makes flexion positive on each side,
 ``zero_deg`` is the homing zero (the joint angle reading with the thigh
-vertical).  :class:`SimulatedRmd` answers the same frames on python-can's
-``virtual`` bus for tests and demos.
+vertical).  :class:`RmdConfig` holds and checks these; :class:`RmdSource` is the
+``can`` driver (it opens the bus and polls both motors); :class:`SimulatedRmd`
+answers the same frames on python-can's ``virtual`` bus for tests and demos.
 """
 
 from __future__ import annotations
@@ -24,13 +25,14 @@ import math
 import struct
 import threading
 import time
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
-from . import DriverError, JointReading
+from .base import DeviceSource, DriverConfigError, DriverError, JointReading, Sample, pair, positive, shown
 
 __all__ = [
     "CMD_READ_ANGLE", "CMD_READ_STATUS2", "request", "parse_angle", "parse_status2",
-    "RmdHips", "SimulatedRmd", "angle_reply", "status2_reply",
+    "RmdConfig", "RmdHips", "RmdSource", "SimulatedRmd", "angle_reply", "status2_reply",
 ]
 
 CMD_READ_ANGLE = 0x92
@@ -64,7 +66,58 @@ def angle_reply(angle_deg: float) -> bytes:
 
 def status2_reply(speed_dps: float, angle_deg: float, temp_c: int = 35, iq_a: float = 0.0) -> bytes:
     clamp = lambda v: max(-32768, min(32767, int(round(v))))  # noqa: E731
-    return bytes([CMD_READ_STATUS2]) + struct.pack("<bhhh", temp_c, clamp(iq_a * 100), clamp(speed_dps), clamp(angle_deg))
+    return bytes([CMD_READ_STATUS2]) + struct.pack("<bhhh", temp_c, clamp(iq_a * 100), clamp(speed_dps),
+                                                   clamp(angle_deg))
+
+
+def _motor_settings(ids, gear_ratio, direction, zero_deg, timeout_s) -> tuple:
+    """The motor settings checked and normalised: ``(ids, gear_ratio, direction, zero_deg, timeout_s)``."""
+    try:
+        good = pair("can_ids", ids, int)
+    except DriverConfigError:
+        good = None
+    if good is None or not all(1 <= i <= 32 for i in good) or good[0] == good[1]:
+        raise DriverConfigError(f"can_ids: {shown(ids)}; need two different motor ids in 1..32 (left, right)")
+    try:
+        d = pair("direction", direction)
+    except DriverConfigError:
+        d = None
+    if d is None or any(x not in (1.0, -1.0) for x in d):
+        raise DriverConfigError(f"direction: {shown(direction)}; need two values (left, right), each 1 or -1")
+    return (good, positive("gear_ratio", gear_ratio), d, pair("zero_deg", zero_deg),
+            positive("can_timeout_s", timeout_s))
+
+
+@dataclass(frozen=True)
+class RmdConfig:
+    """The ``can`` driver's settings (the bridge's ``can_*``, ``gear_ratio``, ``direction``, ``zero_deg``).
+
+    Checked when built: two different ids in 1..32, ``direction`` +1/-1 per side,
+    ``gear_ratio`` and ``timeout_s`` > 0, an ``interface`` python-can knows and a
+    ``channel``; :class:`DriverConfigError` names the parameter otherwise.
+    """
+
+    interface: str = "socketcan"
+    channel: str = "can0"
+    ids: tuple[int, int] = (1, 2)
+    gear_ratio: float = 1.0
+    direction: tuple[float, float] = (1.0, 1.0)
+    zero_deg: tuple[float, float] = (0.0, 0.0)
+    timeout_s: float = 0.004
+
+    def __post_init__(self) -> None:
+        for k, v in zip(("ids", "gear_ratio", "direction", "zero_deg", "timeout_s"),
+                        _motor_settings(self.ids, self.gear_ratio, self.direction, self.zero_deg, self.timeout_s)):
+            object.__setattr__(self, k, v)
+        try:
+            from can.interfaces import VALID_INTERFACES
+        except ImportError:
+            raise DriverConfigError("can_interface: python-can is not installed (pip install python-can)") from None
+        if self.interface not in VALID_INTERFACES:
+            raise DriverConfigError(f"can_interface: {self.interface!r} unknown to python-can; allowed: "
+                                    f"{', '.join(sorted(VALID_INTERFACES))}")
+        if not isinstance(self.channel, str) or not self.channel:
+            raise DriverConfigError(f"can_channel: {self.channel!r}; need a channel name (can0, ...)")
 
 
 class RmdHips:
@@ -79,17 +132,13 @@ class RmdHips:
     def __init__(self, bus, ids: Sequence[int] = (1, 2), gear_ratio: float = 1.0,
                  direction: Sequence[float] = (1.0, 1.0), zero_deg: Sequence[float] = (0.0, 0.0),
                  timeout_s: float = 0.005, read_speed: bool = True) -> None:
-        if len(ids) != 2 or not all(1 <= int(i) <= 32 for i in ids) or ids[0] == ids[1]:
-            raise DriverError(f"can_ids: {list(ids)}; need two different motor ids in 1..32 (left, right)")
-        if not (gear_ratio > 0 and math.isfinite(gear_ratio)):
-            raise DriverError(f"gear_ratio: {gear_ratio}; must be > 0")
-        if any(d not in (1.0, -1.0) for d in direction):
-            raise DriverError(f"direction: {list(direction)}; each must be 1 or -1")
+        ids, gear_ratio, direction, zero_deg, timeout_s = _motor_settings(ids, gear_ratio, direction, zero_deg,
+                                                                          timeout_s)
         self.bus = bus
-        self.ids = (int(ids[0]), int(ids[1]))
-        self.gear_ratio = float(gear_ratio)
-        self.direction = tuple(float(d) for d in direction)
-        self.zero_deg = tuple(float(z) for z in zero_deg)
+        self.ids = ids
+        self.gear_ratio = gear_ratio
+        self.direction = direction
+        self.zero_deg = zero_deg
         self.timeout_s = timeout_s
         self.read_speed = read_speed
         self.errors = 0
@@ -124,6 +173,42 @@ class RmdHips:
         return JointReading(out[0][0], out[1][0], out[0][1], out[1][1])
 
 
+class RmdSource(DeviceSource):
+    """The ``can`` driver: open the bus of an :class:`RmdConfig`, poll both motors per sample.
+
+    ``open()`` raises :class:`DriverError` when the bus cannot be opened or a
+    motor does not answer its first request (it names which); no loads.
+    """
+
+    name = "CAN motors"
+
+    def connect(self) -> RmdHips:
+        import can
+
+        c = self.config
+        try:
+            bus = can.Bus(interface=c.interface, channel=c.channel)
+        except (can.CanError, OSError, ValueError) as err:
+            raise DriverError(f"cannot open CAN {c.interface}:{c.channel}: {err}") from err
+        hips = RmdHips(bus, c.ids, c.gear_ratio, c.direction, c.zero_deg, timeout_s=c.timeout_s)
+        try:
+            hips.read()  # both motors answer, or we say which does not
+        except DriverError:
+            bus.shutdown()
+            raise
+        return hips
+
+    def poll(self, device: RmdHips, stamp_ns: int) -> Sample:
+        j = device.read()
+        return Sample(stamp_ns, j.left_deg, j.right_deg, j.left_dps, j.right_dps, None, None)
+
+    def disconnect(self, device: RmdHips) -> None:
+        try:
+            device.bus.shutdown()
+        except Exception:  # noqa: BLE001 - closing a dead bus must not mask the first error
+            pass
+
+
 class SimulatedRmd:
     """Two RMD motors answering ``0x92``/``0x9C`` on a python-can bus.
 
@@ -141,7 +226,7 @@ class SimulatedRmd:
         self.silent: set[int] = set()
         self.answered = 0
         self._last = {i: (None, 0.0) for i in self.ids}
-        self._speed = {i: 0.0 for i in self.ids}
+        self._speed = dict.fromkeys(self.ids, 0.0)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="simulated-rmd", daemon=True)
         self._thread.start()

@@ -4,6 +4,8 @@ are re-exported from their home, :mod:`msg_bridge.contract` and :mod:`msg_bridge
 
 from __future__ import annotations
 
+import array
+import enum
 import os
 import signal
 import sys
@@ -17,6 +19,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
+from rclpy.parameter import Parameter
 
 import msg_bridge.conversions  # noqa: F401 - the nodes' message conversions loaded now, not at the first sample
 from msg_bridge.contract import (DIAGNOSTICS_TOPIC, JOINT_TOPIC, LOAD_TOPICS, MODE_TOPIC, TRANSITION_TOPIC,
@@ -35,39 +38,111 @@ class ParamError(Exception):
     """A parameter was given a value outside its type or range (the message says which)."""
 
 
+class _WrongType(Exception):
+    """A parameter's value has a type the declaration does not take, even converted."""
+
+
 class Params:
     """Declare parameters with descriptions and ranges; collect every rejection
-    instead of letting rclpy raise from the first one."""
+    instead of letting rclpy raise from the first one.
+
+    Typing, beyond rclpy's static types: an integer is taken where a float is
+    expected, and integers where a list of floats is (``-p sit_boundary_deg:=40``,
+    ``-p direction:=[1, -1]``), stored as floats and range-checked as such; a flag
+    (a ``bool`` default) is a bool, and also takes 0 or 1.  Other mismatches are
+    rejected, a bool for a number too.  ``choices`` is a tuple of strings or an
+    ``Enum`` class of them (:meth:`declare` then returns the member).  The same
+    conversions apply to later ``set_parameters`` calls (a pre-set callback).
+    """
 
     def __init__(self, node) -> None:
         self.node = node
         self.errors: list[str] = []
+        node.add_pre_set_parameters_callback(self._convert_set)
 
     def declare(self, name: str, default: Any, description: str, lo: float | None = None,
-                hi: float | None = None, choices: tuple[str, ...] | None = None) -> Any:
+                hi: float | None = None, choices: tuple[str, ...] | type[enum.Enum] | None = None) -> Any:
+        allowed = tuple(m.value for m in choices) if _is_enum(choices) else choices
         desc = ParameterDescriptor(description=description)
         if lo is not None and isinstance(default, float):
             desc.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
         elif lo is not None and isinstance(default, int) and not isinstance(default, bool):
             desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-        if choices:
-            desc.additional_constraints = "one of: " + ", ".join(choices)
+        if allowed:
+            desc.additional_constraints = "one of: " + ", ".join(allowed)
         try:
-            value = self.node.declare_parameter(name, default, desc).value
+            value = self._declare(name, default, desc)
         except InvalidParameterValueException:
             rng = f"{lo}..{hi}" if lo is not None else "its type"
             self.errors.append(f"{name}: value out of range; allowed {rng}")
             return default
-        except InvalidParameterTypeException as err:
-            self.errors.append(f"{name}: wrong type ({err}); expected {type(default).__name__}")
+        except _WrongType as err:
+            self.errors.append(f"{name}: wrong type ({err}); expected {_expected(default)}")
             return default
-        if choices and value not in choices:
-            self.errors.append(f"{name}: {value!r} unknown; allowed: {', '.join(choices)}")
-        return value
+        if allowed and value not in allowed:
+            self.errors.append(f"{name}: {value!r} unknown; allowed: {', '.join(allowed)}")
+            return value
+        return choices(value) if _is_enum(choices) else value
+
+    def _declare(self, name: str, default: Any, desc: ParameterDescriptor) -> Any:
+        """Declare statically typed; a value of another type is read with a dynamically typed
+        declaration, converted if the type allows it, and declared again statically."""
+        node = self.node
+        try:
+            return node.declare_parameter(name, default, desc).value
+        except InvalidParameterTypeException as err:
+            reason = str(err)
+        given = node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+        node.undeclare_parameter(name)
+        value = _converted(given, default)
+        if value is None:
+            raise _WrongType(reason)
+        return node.declare_parameter(name, value, desc, ignore_override=True).value
+
+    def _convert_set(self, parameters: list) -> list:
+        """Pre-set callback: the conversions of :meth:`declare` for ``set_parameters``."""
+        out = []
+        for p in parameters:
+            if self.node.has_parameter(p.name) and p.type_ != Parameter.Type.NOT_SET:
+                current = self.node.get_parameter(p.name)
+                if p.type_ != current.type_ and current.type_ != Parameter.Type.NOT_SET:
+                    value = _converted(p.value, current.value)
+                    if value is not None:
+                        p = Parameter(p.name, current.type_, value)
+            out.append(p)
+        return out
 
     def check(self) -> None:
         if self.errors:
             raise ParamError("; ".join(self.errors))
+
+
+def _is_enum(choices) -> bool:
+    return isinstance(choices, type) and issubclass(choices, enum.Enum)
+
+
+def _converted(value: Any, like: Any) -> Any:
+    """``value`` converted to the type of ``like`` where that loses nothing, else ``None``:
+    int -> float, a list of ints -> a list of floats, 0/1 -> a flag."""
+    if isinstance(like, bool):
+        return bool(value) if type(value) is int and value in (0, 1) else None
+    if isinstance(like, float):
+        return float(value) if type(value) is int else None
+    if isinstance(like, (list, tuple, array.array)) and len(like) and all(type(x) is float for x in like):
+        items = list(value) if isinstance(value, (list, tuple, array.array)) else None
+        if items and all(type(x) is int for x in items):
+            return [float(x) for x in items]
+    return None
+
+
+def _expected(default: Any) -> str:
+    if isinstance(default, bool):
+        return "bool (true/false, or 1/0)"
+    if isinstance(default, float):
+        return "float (an integer is taken)"
+    if isinstance(default, (list, tuple)) and default and all(type(x) is float for x in default):
+        return "list of floats (integers are taken)"
+    return type(default).__name__
 
 
 class Stats:
@@ -205,7 +280,12 @@ def run_node(name: str, make: Callable[[], Any], body: Callable[[Any], int | Non
     SIGINT/SIGTERM (a publish racing the shutdown is no error; further signals
     are ignored while the node cleans up); a :class:`ParamError` (or one of ``errors``) prints
     ``<name>: error: ...`` and returns 2; the node's ``close()`` runs if it has one,
-    and a non-zero number it returns is the exit code."""
+    and a non-zero number it returns is the exit code.  ``-h``/``--help`` prints the node's parameters
+    instead (:mod:`transition_detector.nodes.node_help`: built with discovery off, never spun) and returns 0."""
+    from transition_detector.nodes.node_help import print_help, wants_help
+
+    if wants_help(args):
+        return print_help(name, make, args, (ParamError, *errors))
     # the first SIGINT/SIGTERM stops the node; any later one (the terminal's Ctrl-C and a supervisor's signal
     # arrive together) is ignored at once, so it cannot land in an object's __del__ while the stack unwinds
     for sig in (signal.SIGINT, signal.SIGTERM):

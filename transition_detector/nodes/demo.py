@@ -240,8 +240,29 @@ def run(course: str, rate_hz: float, seed: int, out: Path, backend: str, config:
     print("\n".join(_counts(mon.diag)))
     print(f"Replaying the bag {bag}:")
     rc = _replay_bag(bag, backend, config, out)
-    print(f"bag {bag}, scores {out / 'demo_scores.json'}, plot {out / 'demo.png'}")
+    print(outputs_text(out, bag, logs))
     return rc
+
+
+def outputs_text(out: Path, bag: Path, logs: Path) -> str:
+    """Where the demo's outputs are and how to open them (printed at its end)."""
+    from transition_detector.config import config_dir
+
+    layout = config_dir() / "foxglove_layout.json"
+    mcaps = sorted(bag.glob("part_*/*.mcap")) or [bag / "part_0000" / "part_0000.mcap"]
+    cmds = [(f"transition-detector bag-info {bag}", "topics, counts, rates, stamp gaps"),
+            (f"transition-detector evaluate {bag} --plot X.png", "replay and score it again")]
+    width = max(len(c) for c, _ in cmds)
+    return "\n".join([
+        f"Outputs in {out}/:",
+        f"  bag     {bag}/   ({len(mcaps)} part(s) of rosbag2 MCAP)",
+        f"  scores  {out / 'demo_scores.json'}   (the accuracy tables above, as JSON)",
+        f"  plot    {out / 'demo.png'}",
+        f"  logs    {logs}/   (one per node)",
+        "Open them:",
+        *(f"  {c:<{width}}  # {what}" for c, what in cmds),
+        f"  Foxglove: open {mcaps[0]}, then Layout > Import from file... {layout}",
+    ])
 
 
 def _replay_bag(bag: Path, backend: str, config: str | None, out: Path) -> int:

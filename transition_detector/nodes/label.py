@@ -55,6 +55,10 @@ class Labeler(Node):
 
 
 def main(args=None) -> int:
+    from transition_detector.nodes.node_help import print_help, wants_help
+
+    if wants_help(args):  # its topics and keys (it has no parameter), without starting DDS traffic
+        return print_help("label", Labeler, args)
     rclpy.init(args=args)
     node = Labeler()
     ex = SingleThreadedExecutor()

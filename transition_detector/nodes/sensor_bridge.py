@@ -24,11 +24,16 @@ when the source carries labels; ``/diagnostics`` once a second.
   JointState per pair of thigh samples, stamped with the later one's stamp,
   and one insole message per shank sample with its stamp.
 
+The node is: the parameters -> the driver's frozen, validated configuration
+(:mod:`transition_detector.drivers`; a malformed one exits 2 with
+``sensor_bridge: error: ...`` before anything opens) -> its
+:class:`~transition_detector.drivers.Source` -> a paced loop -> publish.
 For sim and replay the stamps are ``start + t`` in the recording's time base,
 so they advance ``speed`` times faster than the wall clock; the loads of a
 sample are published before its joint state, with the same stamp.  A device
-error is logged (throttled), reported on /diagnostics as ERROR, and retried
-every ``retry_period_s``; the node never exits on one.
+error (absent, unplugged, silent) is logged (throttled), reported on
+/diagnostics as ERROR, and retried every ``retry_period_s``; the node never
+exits on one.
 """
 
 from __future__ import annotations
@@ -37,7 +42,6 @@ import math
 import sys
 import time
 
-import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -48,21 +52,22 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 import msg_bridge as mb
-from transition_detector.drivers import DriverError
+from transition_detector.drivers import Driver, DriverConfigError, DriverError, Sample, Source, make_source
+from transition_detector.drivers.iio import IioConfig
+from transition_detector.drivers.imu import ImuConfig
+from transition_detector.drivers.recorded import ReplayConfig, SimConfig
+from transition_detector.drivers.rmd import RmdConfig
 from transition_detector.errors import TransitionDetectorError
 from transition_detector.nodes.common import (DIAG, DIAGNOSTICS_TOPIC, ERROR, JOINT_TOPIC, LATCHED, LOAD_TOPICS, OK,
-                                              SENSOR, TRUTH_TOPIC, WARN, ParamError, Params, diagnostic_array, run_node,
-                                              topic_key)
+                                              SENSOR, TRUTH_TOPIC, WARN, Params, diagnostic_array, run_node, topic_key)
 from transition_detector.synth import DEMO_COURSE
-
-DRIVERS = ("sim", "replay", "can", "iio", "can+iio", "imu")
 
 
 class SensorBridge(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("sensor_bridge", **kwargs)
         P = Params(self)
-        self.driver = P.declare("driver", "sim", "sensor source", choices=DRIVERS)
+        self.driver = P.declare("driver", "sim", "sensor source", choices=Driver)
         self.rate_hz = P.declare("rate_hz", 200.0, "sample rate: sim subject's rate, can/iio polling rate [Hz]",
                                  20.0, 5000.0)
         self.course = P.declare("course", DEMO_COURSE, "sim: course, e.g. 'stand:2,walk:6,stairs_up:8,walk:4'")
@@ -91,20 +96,12 @@ class SensorBridge(Node):
                                               0, 100)
         self.retry_period_s = P.declare("retry_period_s", 1.0, "wait between attempts to reopen a failed device [s]",
                                         0.05, 60.0)
-        if self.driver == "imu":  # declared only for this driver until config/nodes.yaml lists them (the
-            # params-file test compares that file with the defaults a sim bridge declares)
-            self.imu_topics = P.declare("imu_topics", ["/imu/thigh_left", "/imu/thigh_right", "/imu/shank_left",
-                                                       "/imu/shank_right"],
-                                        "imu: sensor_msgs/Imu topics: left thigh, right thigh, left shank, right shank")
-            self.imu_thigh_axes = P.declare("imu_thigh_axes", ["+x", "+z"], "imu: thigh sensor axes (distal, flexion), "
-                                            "e.g. Camargo's ['+x', '+z']")
-            self.imu_shank_axis = P.declare("imu_shank_axis", "+z", "imu: shank gyroscope axis whose positive rotation "
-                                            "is the forward swing")
-            self.imu_standing_deg = P.declare("imu_standing_deg", 5.0, "imu: thigh angle assigned to the start-up "
-                                              "standing posture [deg]", -30.0, 30.0)
-            self.imu_load_n = P.declare("imu_load_n", 350.0, "imu: synthesised load of a foot in contact [N]",
-                                        41.0, 5000.0)
+        if self.driver == "imu":
+            self._declare_imu(P)
         P.check()
+        self.config = self._driver_config()  # a malformed driver parameter stops here: exit 2, never retried
+        self.source: Source | None = None if self.driver is Driver.IMU else \
+            make_source(self.driver, self.config, self._now_ns)
         self.pub_j = self.create_publisher(JointState, JOINT_TOPIC, SENSOR)
         self.pub_l = [self.create_publisher(WrenchStamped, t, SENSOR) for t in LOAD_TOPICS]
         self.pub_truth = self.create_publisher(String, TRUTH_TOPIC, LATCHED)
@@ -119,6 +116,21 @@ class SensorBridge(Node):
         self.level = OK
         self.next_diag = time.monotonic() + 1.0
         self.finished = False
+
+    def _declare_imu(self, P: Params) -> None:
+        """Declared only for this driver until config/nodes.yaml lists them (the params-file test compares that
+        file with the defaults a sim bridge declares)."""
+        self.imu_topics = P.declare("imu_topics", ["/imu/thigh_left", "/imu/thigh_right", "/imu/shank_left",
+                                                   "/imu/shank_right"],
+                                    "imu: sensor_msgs/Imu topics: left thigh, right thigh, left shank, right shank")
+        self.imu_thigh_axes = P.declare("imu_thigh_axes", ["+x", "+z"], "imu: thigh sensor axes (distal, flexion), "
+                                        "e.g. Camargo's ['+x', '+z']")
+        self.imu_shank_axis = P.declare("imu_shank_axis", "+z", "imu: shank gyroscope axis whose positive rotation "
+                                        "is the forward swing")
+        self.imu_standing_deg = P.declare("imu_standing_deg", 5.0, "imu: thigh angle assigned to the start-up "
+                                          "standing posture [deg]", -30.0, 30.0)
+        self.imu_load_n = P.declare("imu_load_n", 350.0, "imu: synthesised load of a foot in contact [N]",
+                                    41.0, 5000.0)
 
     # -- publishing ----------------------------------------------------------
     def publish_sample(self, ns: int, thl: float, thr: float, vl: float, vr: float,
@@ -161,55 +173,136 @@ class SensorBridge(Node):
         self.get_logger().error(f"{err}; retrying every {self.retry_period_s:g} s",
                                 throttle_duration_sec=5.0)
 
-    # -- sources -------------------------------------------------------------
-    def run_recording(self, executor) -> None:
-        """sim and replay: publish a whole recording, paced against the wall clock."""
-        rec = self._load_recording()
-        t = rec.t_s - rec.t_s[0]
-        vel = [np.gradient(a, rec.t_s) if len(a) > 1 else np.zeros(len(a))
-               for a in (rec.thigh_left_deg, rec.thigh_right_deg)]
-        mode = rec.mode
-        self.get_logger().info(f"{self.driver}: {rec.name}, {len(rec)} samples, {rec.duration_s:.1f} s at "
-                               f"{rec.rate_hz:.0f} Hz, x{self.speed:g}")
-        if self.wait_for_subscribers:  # a replay nobody hears is lost: wait for the subscribers
-            give_up = time.monotonic() + 60.0
-            while rclpy.ok() and time.monotonic() < give_up and \
-                    self.pub_j.get_subscription_count() < self.wait_for_subscribers:
-                executor.spin_once(timeout_sec=0.05)
-            if self.pub_j.get_subscription_count() < self.wait_for_subscribers:
-                raise DriverError(f"wait_for_subscribers: only {self.pub_j.get_subscription_count()} of "
-                                  f"{self.wait_for_subscribers} subscribers after 60 s")
-        wall0 = time.monotonic() + self.start_delay_s
-        stamp0 = self.get_clock().now().nanoseconds + int(self.start_delay_s * 1e9)
-        truth = None
-        period = 1.0 / max(rec.rate_hz, 1.0)
-        cols = (rec.thigh_left_deg, rec.thigh_right_deg, vel[0], vel[1], rec.load_left_n, rec.load_right_n)
-        cols = [c.tolist() for c in cols]
-        tl = t.tolist()
-        for i in range(len(tl)):
-            due = wall0 + tl[i] / self.speed
-            while True:
-                now = time.monotonic()
-                if now >= due:
-                    break
-                if due - now > 0.02:
-                    executor.spin_once(timeout_sec=min(due - now - 0.01, 0.1))
-                    self.diagnostics()
-                else:
-                    time.sleep(max(due - now - 0.0002, 0.0))
-            if now - due > 2 * period / self.speed:
-                self.late += 1
-            if not rclpy.ok():
-                return
-            if mode is not None and mode[i] != truth:
-                truth = int(mode[i])
-                self.pub_truth.publish(mb.mode_to_msg(truth))
-            ns = stamp0 + int(round(tl[i] * 1e9))
-            self.publish_sample(ns, cols[0][i], cols[1][i], cols[2][i], cols[3][i], cols[4][i], cols[5][i])
-            self.diagnostics()
+    # -- the source ----------------------------------------------------------
+    def _driver_config(self):
+        """The chosen driver's frozen configuration, checked (:class:`DriverConfigError` names the parameter)."""
+        d = self.driver
+        if d is Driver.SIM:
+            return SimConfig(self.course, self.seed, self.rate_hz)
+        if d is Driver.REPLAY:
+            return ReplayConfig(self.replay_file)
+        if d is Driver.IMU:
+            return ImuConfig(tuple(self.imu_topics), tuple(self.imu_thigh_axes), self.imu_shank_axis,
+                             self.imu_standing_deg, self.imu_load_n, self.rate_hz)
+        rmd = iio = None
+        if d in (Driver.CAN, Driver.CAN_IIO):
+            rmd = RmdConfig(self.can_interface, self.can_channel, tuple(self.can_ids), self.gear_ratio,
+                            tuple(self.direction), tuple(self.zero_deg), self.can_timeout_s)
+        if d in (Driver.IIO, Driver.CAN_IIO):
+            iio = IioConfig(self.iio_device, tuple(self.iio_channels), tuple(self.iio_left_counts),
+                            tuple(self.iio_left_newtons), tuple(self.iio_right_counts), tuple(self.iio_right_newtons))
+        return (rmd, iio) if d is Driver.CAN_IIO else rmd or iio
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _publish(self, stamp_ns: int, s: Sample) -> None:
+        self.publish_sample(stamp_ns, s.left_deg, s.right_deg, s.left_dps, s.right_dps, s.left_n, s.right_n)
+
+    def _sleep_until(self, executor, due: float) -> float:
+        """Spin and sleep until the monotonic time ``due``; returns the time it woke."""
+        while True:
+            now = time.monotonic()
+            if now >= due:
+                return now
+            if due - now > 0.02:
+                executor.spin_once(timeout_sec=min(due - now - 0.01, 0.1))
+                self.diagnostics()
+            else:
+                time.sleep(max(due - now - 0.0002, 0.0))
+
+    def _wait_for_subscribers(self, executor) -> None:
+        """A replay nobody hears is lost: wait (at most 60 s) for ``wait_for_subscribers`` subscribers."""
+        want = self.wait_for_subscribers
+        if not want:
+            return
+        give_up = time.monotonic() + 60.0
+        while rclpy.ok() and time.monotonic() < give_up and self.pub_j.get_subscription_count() < want:
+            executor.spin_once(timeout_sec=0.05)
+        if self.pub_j.get_subscription_count() < want:
+            raise DriverError(f"wait_for_subscribers: only {self.pub_j.get_subscription_count()} of "
+                              f"{want} subscribers after 60 s")
+
+    def play(self, executor) -> None:
+        """sim and replay: publish the whole recording, paced by its stamps against the wall clock."""
+        src = self.source
+        with src:
+            rec = src.recording
+            self.get_logger().info(f"{self.driver}: {rec.name}, {len(rec)} samples, {rec.duration_s:.1f} s at "
+                                   f"{rec.rate_hz:.0f} Hz, x{self.speed:g}")
+            self._wait_for_subscribers(executor)
+            wall0 = time.monotonic() + self.start_delay_s
+            stamp0 = self._now_ns() + int(self.start_delay_s * 1e9)
+            late_s = 2 * (1.0 / max(rec.rate_hz, 1.0)) / self.speed
+            truth = None
+            while (s := src.read()) is not None:
+                due = wall0 + s.stamp_ns * 1e-9 / self.speed
+                if self._sleep_until(executor, due) - due > late_s:
+                    self.late += 1
+                if not rclpy.ok():
+                    return
+                if s.mode is not None and s.mode != truth:
+                    truth = s.mode
+                    self.pub_truth.publish(mb.mode_to_msg(truth))
+                self._publish(stamp0 + s.stamp_ns, s)
+                self.diagnostics()
         self.finished = True
         self.diagnostics(force=True)
         self.get_logger().info(f"{self.driver}: end of {rec.name} after {self.published} samples")
+
+    def poll(self, executor) -> None:
+        """can / iio / can+iio: open the devices (retried every retry_period_s), poll them at rate_hz."""
+        src, period = self.source, 1.0 / self.rate_hz
+        next_t = retry_at = 0.0
+        try:
+            while rclpy.ok():
+                if not src.is_open:
+                    if time.monotonic() >= retry_at:
+                        if self._open_devices():
+                            next_t = time.monotonic()
+                            continue
+                        retry_at = time.monotonic() + self.retry_period_s
+                    executor.spin_once(timeout_sec=min(self.retry_period_s, 0.1))
+                    self.diagnostics()
+                    continue
+                next_t = self._tick(executor, next_t, period)
+                try:
+                    s = src.read()
+                except DriverError as err:
+                    self.device_error(err)
+                    src.close()  # reopened (and checked again) after retry_period_s
+                    retry_at = time.monotonic() + self.retry_period_s
+                    continue
+                self.level = OK  # the device answers again (last_error stays in the diagnostics values)
+                self._publish(s.stamp_ns, s)
+                self.diagnostics()
+        finally:
+            src.close()
+
+    def _open_devices(self) -> bool:
+        try:
+            self.source.open()
+        except DriverConfigError:
+            raise
+        except (DriverError, OSError, ValueError) as err:
+            self.device_error(err)
+            return False
+        self.level, self.last_error = OK, ""
+        self.get_logger().info(f"{self.driver}: devices open, polling at {self.rate_hz:g} Hz")
+        return True
+
+    def _tick(self, executor, next_t: float, period: float) -> float:
+        """Spin until the poll due at ``next_t``; returns when the next one is due (a late one restarts the beat)."""
+        now = time.monotonic()
+        if next_t - now > 0.002:
+            executor.spin_once(timeout_sec=next_t - now - 0.001)
+        wait = next_t - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        if time.monotonic() - next_t > 2 * period:
+            self.late += 1
+            next_t = time.monotonic()
+        return next_t + period
 
     def run_imu(self, executor) -> None:
         """imu: subscribe the four Imu topics, publish joint states and synthesised loads."""
@@ -217,11 +310,8 @@ class SensorBridge(Node):
 
         from transition_detector.drivers.imu import ImuHips
 
-        topics = list(self.imu_topics)
-        if len(topics) != 4 or len(self.imu_thigh_axes) != 2:
-            raise ParamError("imu_topics needs 4 topics (thigh l/r, shank l/r), imu_thigh_axes 2 axis names")
-        hips = ImuHips(list(self.imu_thigh_axes), self.imu_shank_axis, self.imu_standing_deg, self.imu_load_n,
-                       "tilt", self.rate_hz)
+        topics = list(self.config.topics)
+        hips = ImuHips.from_config(self.config)
         self.imu = hips
         last = [-1, -1]  # stamp (ns) of each thigh's latest aligned sample
         sent = [-1]
@@ -268,121 +358,20 @@ class SensorBridge(Node):
             self.last_error = "" if hips.aligned else "imu: waiting for quiet standing to align the thighs"
             self.diagnostics()
 
-    def _load_recording(self):
-        if self.driver == "sim":
-            from transition_detector.synth import Subject, simulate
-
-            return simulate(self.course, Subject(name="sim", rate_hz=self.rate_hz), seed=self.seed,
-                            name=f"sim-seed{self.seed}")
-        from pathlib import Path
-
-        from transition_detector.sources import load_input
-
-        if not self.replay_file:
-            raise ParamError("replay_file: empty; driver replay needs a recording CSV or rosbag2 folder")
-        return load_input(Path(self.replay_file))
-
-    def run_hardware(self, executor) -> None:
-        """can / iio / can+iio: poll the devices at rate_hz."""
-        joints = loads = None
-        period = 1.0 / self.rate_hz
-        next_t = time.monotonic()
-        retry_at = 0.0
-        while rclpy.ok():
-            now = time.monotonic()
-            if (("can" in self.driver and joints is None) or ("iio" in self.driver and loads is None)):
-                if now >= retry_at:
-                    try:
-                        if "can" in self.driver and joints is None:
-                            joints = self._open_can()
-                        if "iio" in self.driver and loads is None:
-                            loads = self._open_iio()
-                        self.level, self.last_error = OK, ""
-                        self.get_logger().info(f"{self.driver}: devices open, polling at {self.rate_hz:g} Hz")
-                        next_t = time.monotonic()
-                    except (DriverError, OSError, ValueError, ImportError) as err:
-                        self.device_error(err)
-                        retry_at = now + self.retry_period_s
-                executor.spin_once(timeout_sec=min(self.retry_period_s, 0.1))
-                self.diagnostics()
-                continue
-            if next_t - now > 0.002:
-                executor.spin_once(timeout_sec=next_t - now - 0.001)
-            wait = next_t - time.monotonic()
-            if wait > 0:
-                time.sleep(wait)
-            if time.monotonic() - next_t > 2 * period:
-                self.late += 1
-                next_t = time.monotonic()
-            next_t += period
-            ns = self.get_clock().now().nanoseconds
-            try:
-                j = joints.read() if joints is not None else None
-                ld = loads.read() if loads is not None else None
-            except DriverError as err:
-                self.device_error(err)
-                if joints is not None and "can" in self.driver:
-                    self._close(joints)
-                    joints = None
-                if "iio" in self.driver:
-                    loads = None
-                retry_at = time.monotonic() + self.retry_period_s
-                continue
-            self.level = OK  # the device answers again (last_error stays in the diagnostics values)
-            self.publish_sample(ns, *(j if j is not None else (None, None, math.nan, math.nan)),
-                                *(ld if ld is not None else (None, None)))
-            self.diagnostics()
-        self._close(joints)
-
-    def _open_can(self):
-        import can
-
-        from transition_detector.drivers.rmd import RmdHips
-
-        ids, d, z = list(self.can_ids), list(self.direction), list(self.zero_deg)
-        if len(d) != 2 or len(z) != 2:
-            raise DriverError("direction and zero_deg need two values (left, right)")
-        try:
-            bus = can.Bus(interface=self.can_interface, channel=self.can_channel)
-        except (can.CanError, OSError, ValueError) as err:
-            raise DriverError(f"cannot open CAN {self.can_interface}:{self.can_channel}: {err}") from err
-        hips = RmdHips(bus, ids, self.gear_ratio, d, z, timeout_s=self.can_timeout_s)
-        try:
-            hips.read()  # both motors answer, or we say which does not
-        except DriverError:
-            bus.shutdown()
-            raise
-        return hips
-
-    def _open_iio(self):
-        from transition_detector.drivers.iio import Calibration, IioInsoles
-
-        cal = [Calibration(self.iio_left_counts, self.iio_left_newtons, "left"),
-               Calibration(self.iio_right_counts, self.iio_right_newtons, "right")]
-        return IioInsoles(self.iio_device, list(self.iio_channels), cal)
-
-    @staticmethod
-    def _close(joints) -> None:
-        if joints is not None:
-            try:
-                joints.bus.shutdown()
-            except Exception:  # noqa: BLE001 - closing a dead bus must not mask the first error
-                pass
-
 
 def _run(node: SensorBridge) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    if node.driver in ("sim", "replay"):
-        node.run_recording(executor)
+    if node.driver is Driver.IMU:
+        node.run_imu(executor)
+    elif node.source.recorded:
+        node.play(executor)
         while rclpy.ok() and not node.exit_at_end:
             executor.spin_once(timeout_sec=0.1)
             node.diagnostics()
         time.sleep(0.2)  # let reliable late messages (ground truth) go out
-    elif node.driver == "imu":
-        node.run_imu(executor)
     else:
-        node.run_hardware(executor)
+        node.poll(executor)
 
 
 def main(args=None) -> int:
