@@ -374,3 +374,37 @@ def test_seeded_fuzz_of_update_never_raises_and_counts_every_sample():
         det.update(tt, *vals)
     assert det.samples + sum(det.rejected.values()) == n
     assert all(math.isfinite(x) for x in (det._left.v, det._right.v, det._left.tf, det._right.tf))
+
+
+def test_an_insole_that_reads_again_mid_stance_gives_no_heel_strike():
+    """A zero-insole fault that ends while that foot stands: the load's jump is not a heel strike
+    (its ICF-2 would be the last swing's peak minus a mid-stance angle, ~40 deg: a false W->SD)."""
+    from transition_detector import faults
+    from transition_detector.modes import EventKind
+
+    rec = simulate("stand:2,walk:40,stand:1", Subject(name="z", rate_hz=200.0), seed=6)
+    load = rec.load_left_n
+    t = rec.t_s
+    # end the fault in the middle of a left stance, 20 s in
+    stance = np.flatnonzero((t > 22.0) & (load > 300.0))
+    mid = stance[len(stance[:40]) // 2] if len(stance) else None
+    assert mid is not None
+    end = float(t[mid])
+    bad = faults.zero_insole(rec, "left", 8.0, end)
+    det = Detector.from_yaml()
+    hs = []
+    det.set_event_sink(lambda ts, leg, kind, x, f: hs.append((ts, leg, x)) if kind == EventKind.HS else None)
+    named = []
+
+    def watch(*row):
+        tr = update(*row)
+        named.extend(det.active_faults)
+        return tr
+
+    update, det.update = det.update, watch
+    rep = replay(bad, det)
+    assert "insole_left_zero" in named
+    assert rep.transitions == [], rep.transitions
+    left = [(ts, x) for ts, leg, x in hs if leg == "left" and ts >= end - 1e-9]
+    assert left and left[0][0] > end + 0.1, f"a heel strike at the revival sample: {left[:2]}"
+    assert max(x for _, x in left) < 15.0

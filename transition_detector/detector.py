@@ -119,6 +119,17 @@ class _Leg:
         self.thmax = 0.0
         self.dead = False  # the insole is stuck or zero: events from the thigh alone
 
+    def revive(self, t: float, load: float) -> None:
+        """The insole reads again: take its contact from the load now, without an event (a fault
+        that ends mid-stance is not a heel strike; its swing's MHF is not this stance's)."""
+        self.dead = False
+        self.contact = load >= self._on
+        self.t_change = t
+        self.mhf_done = True
+        self.fast = False
+        self.theta_mhf = math.nan
+        self.smax = self.smin = self.tf
+
     def step(self, t: float, theta: float, load: float, a: float, inv_dt: float) -> int:
         """Advance one sample; returns a bit mask of :class:`EventKind` (and ``_RISE``)."""
         tf_old = self.tf
@@ -533,8 +544,14 @@ class Detector:
         inv_dt = 1.0 / dt
         evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
         evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
-        left.dead = self._insole_fault(left) != ""
-        right.dead = self._insole_fault(right) != ""
+        if left.dead and self._insole_fault(left) == "":
+            left.revive(t_s, ll)
+        elif not left.dead:
+            left.dead = self._insole_fault(left) != ""
+        if right.dead and self._insole_fault(right) == "":
+            right.revive(t_s, lr)
+        elif not right.dead:
+            right.dead = self._insole_fault(right) != ""
         lc = left.contact or left.dead  # a dead insole is read as "may be loaded" (gates use the other foot)
         rc = right.contact or right.dead
         if lc and rc:

@@ -556,6 +556,17 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->dead = 0;
 }
 
+/* _Leg.revive: the insole reads again; contact from the load now, no event */
+static void leg_revive(td_leg *g, double t, double load) {
+    g->dead = 0;
+    g->contact = load >= P_ON;
+    g->t_change = t;
+    g->mhf_done = 1;
+    g->fast = 0;
+    g->theta_mhf = NAN;
+    g->smax = g->smin = g->tf;
+}
+
 static int leg_step(td_leg *g, double t, double theta, double load, double a, double inv_dt) {
     double tf_old = g->tf;
     double tf = tf_old + a * (theta - tf_old);
@@ -1023,8 +1034,18 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     inv_dt = 1.0 / dt;
     evl = leg_step(L, t, thl, ll, a, inv_dt);
     evr = leg_step(R, t, thr, lr, a, inv_dt);
-    L->dead = td_insole_fault(s, L, R);
-    R->dead = td_insole_fault(s, R, L);
+    if (L->dead) {
+        if (!td_insole_fault(s, L, R))
+            leg_revive(L, t, ll);
+    } else {
+        L->dead = td_insole_fault(s, L, R);
+    }
+    if (R->dead) {
+        if (!td_insole_fault(s, R, L))
+            leg_revive(R, t, lr);
+    } else {
+        R->dead = td_insole_fault(s, R, L);
+    }
     lc = L->contact || L->dead;
     rc = R->contact || R->dead;
     if (lc && rc) {
