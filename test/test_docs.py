@@ -19,3 +19,21 @@ def test_every_detector_parameter_is_in_the_readme_table_with_its_default():
     for k, spec in PARAMETERS.items():
         shown = float(rows[k].strip().replace("−", "-"))
         assert shown == spec.default, f"README says {k} = {shown}, the code {spec.default}"
+
+
+def test_the_config_dataclass_has_exactly_the_declared_parameters_in_order():
+    from dataclasses import fields
+
+    from transition_detector.config import FLAGS, EventConfig
+
+    assert [f.name for f in fields(EventConfig)] == list(PARAMETERS)
+    assert FLAGS and all(PARAMETERS[k].unit == "flag" and PARAMETERS[k].lo == 0 and PARAMETERS[k].hi == 1
+                         for k in FLAGS)
+    # flags read true/false as well as 0/1; a bool is still no number elsewhere
+    assert EventConfig.from_mapping({"one_step_rule": False}).one_step_rule == 0.0
+    import pytest
+
+    from transition_detector import ConfigError
+
+    with pytest.raises(ConfigError, match="sit_boundary_deg"):
+        EventConfig.from_mapping({"sit_boundary_deg": True})

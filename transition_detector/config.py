@@ -99,7 +99,7 @@ PARAMETERS: dict[str, ParamSpec] = {
     "standing_hold_s": ParamSpec(0.5, 0.0, 10.0, "s", "quiet standing must last this long before it is learnt"),
     "standing_tau_s": ParamSpec(2.0, 0.05, 120.0, "s", "time constant of the standing-angle estimate"),
     "standing_ends_stairs": ParamSpec(
-        1.0, 0.0, 1.0, "-",
+        1.0, 0.0, 1.0, "flag",
         "1: quiet standing (as for standing_hold_s) in stair ascent or descent returns the mode to walk "
         "(beyond the paper: bounds a false or late stair mode to the next stop); 0: off",
     ),
@@ -194,12 +194,14 @@ PARAMETERS: dict[str, ParamSpec] = {
     ),
 }
 
-#: Keys that are 0/1 flags.
-FLAGS = ("standing_reference", "standing_ends_stairs", "one_step_rule", "descent_icf2_exit", "posture_mode")
+#: Keys that are on/off switches (unit ``flag``): 0/1 in the core, ``true``/``false`` accepted in YAML.
+FLAGS = tuple(k for k, spec in PARAMETERS.items() if spec.unit == "flag")
 
 
 def _check_scalar(section: str, key: str, value: Any) -> float:
     spec = PARAMETERS[key]
+    if isinstance(value, bool) and key in FLAGS:
+        return float(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(
             f"{section}.{key}: expected a number in [{spec.lo}, {spec.hi}] {spec.unit}, got {value!r}"

@@ -39,7 +39,7 @@ from os import PathLike
 from typing import Callable
 
 from .classifiers import make_decider
-from .config import DetectorConfig, load_config
+from .config import DetectorConfig, EventConfig, load_config
 from .errors import ConfigError
 from .modes import FEATURES_AT, TRANSITIONS, EventKind, Mode, Transition
 
@@ -187,7 +187,12 @@ class _Leg:
                     self.smin = tf
                 self.contact = True
                 self.t_change = t
-        # sit boundary, Schmitt trigger; gated by the caller
+        return ev | self._crossings(t, tf, theta, load)
+
+    def _crossings(self, t: float, tf: float, theta: float, load: float) -> int:
+        """The sit-boundary and stand-up crossings (gated by the caller); the insole liveness check."""
+        ev = 0
+        # sit boundary, Schmitt trigger
         b = self._b
         if self.up_armed:
             if tf >= b:
@@ -264,12 +269,19 @@ class Detector:
         self.config = config
         self.backend = backend
         self.initial_mode = None if initial_mode is None else Mode(initial_mode)
-        ev = config.events
+        self._sink = event_sink
+        self._bind(config.events)
+        self._build_rules(config, backend)
+        self.rejected: dict[str, int] = dict.fromkeys(REJECT_REASONS, 0)
+        self.fault_counts: dict[str, int] = dict.fromkeys(FAULTS, 0)
+        self.reset()
+
+    def _bind(self, ev: EventConfig) -> None:
+        """The event parameters as attributes, read once (the per-sample path reads no config)."""
         self._tau = ev.velocity_tau_s
         self._max_gap = ev.max_gap_s
         self._resync = ev.resync_s
         self._neg_tol = -ev.load_negative_tolerance_n
-        self._sink = event_sink
         self._learn_ref = bool(ev.standing_reference)
         self._ref0 = ev.standing_default_deg if self._learn_ref else 0.0
         self._quiet_v = ev.standing_quiet_dps
@@ -301,6 +313,10 @@ class Detector:
         self._adapt_margin = ev.adapt_margin
         self._left = _Leg("left", ev)
         self._right = _Leg("right", ev)
+
+    def _build_rules(self, config: DetectorConfig, backend: str) -> None:
+        """Per state, the classifiers that may fire there, with their gates, bound to the back end once."""
+        ev = config.events
         # per state: tuple of (event bit, feature, decide, target, classifier config, gates)
         rules: dict[Mode, list] = {m: [] for m in Mode}
         self._deciders = {}
@@ -331,9 +347,6 @@ class Detector:
                 lo = config.classifiers[spec.name].intervals[0][0]
                 if math.isfinite(lo):
                     self._walk_cuts[spec.feature] = lo
-        self.rejected: dict[str, int] = dict.fromkeys(REJECT_REASONS, 0)
-        self.fault_counts: dict[str, int] = dict.fromkeys(FAULTS, 0)
-        self.reset()
 
     @classmethod
     def from_yaml(
@@ -488,14 +501,11 @@ class Detector:
     ) -> Transition | None:
         """Process one sample; return the transition it causes, if any.
 
-        Never raises on bad data: a sample with a non-number or non-finite
-        value, an angle beyond +-180 deg, a load below
-        ``-load_negative_tolerance_n``, a stamp not after the previous one
-        (or a clock jump) or an encoder spike is dropped and counted in
-        :attr:`rejected`.
+        Never raises on bad data: a sample with a non-number or non-finite value, an angle beyond
+        +-180 deg, a load below ``-load_negative_tolerance_n``, a stamp not after the previous one (or a
+        clock jump) or an encoder spike is dropped and counted in :attr:`rejected`.
         """
-        ll = load_left_n
-        lr = load_right_n
+        ll, lr = load_left_n, load_right_n
         try:
             ok = (-180.0 <= thigh_left_deg <= 180.0 and -180.0 <= thigh_right_deg <= 180.0
                   and self._neg_tol <= ll < _INF and self._neg_tol <= lr < _INF)
@@ -515,8 +525,7 @@ class Detector:
             ll = 0.0
         if lr < 0.0:
             lr = 0.0
-        left = self._left
-        right = self._right
+        left, right = self._left, self._right
         if dt > self._max_gap:
             self.samples += 1
             if self._t != -math.inf:
@@ -530,9 +539,17 @@ class Detector:
                 or thigh_right_deg - right.raw > lim or right.raw - thigh_right_deg > lim):
             return self._spike(t_s, thigh_left_deg, thigh_right_deg, ll, lr, lim)
         self._spike_since = _INF
+        a = dt / (self._tau + dt)
+        inv_dt = 1.0 / dt
+        evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
+        evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
+        return self._machine(t_s, dt, evl, evr, ll, lr)
+
+    def _machine(self, t_s: float, dt: float, evl: int, evr: int, ll: float, lr: float) -> Transition | None:
+        """A valid sample, after the legs have stepped: faults, posture, then the state machine."""
         self.samples += 1
         typ = self._dt_typ
-        if dt > 3.0 * typ:
+        if dt > 3.0 * typ:  # a late sample: a dropout
             if typ > 0.0:
                 self._fault("dropout", t_s)
             else:
@@ -540,17 +557,17 @@ class Detector:
         else:
             self._dt_typ = typ + 0.01 * (dt - typ)
         self._t = t_s
-        a = dt / (self._tau + dt)
-        inv_dt = 1.0 / dt
-        evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
-        evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
-        if left.dead and self._insole_fault(left) == "":
-            left.revive(t_s, ll)
-        elif not left.dead:
+        left, right = self._left, self._right
+        # name a stuck or zero insole; re-synchronise one that reads again
+        if left.dead:
+            if self._insole_fault(left) == "":
+                left.revive(t_s, ll)
+        else:
             left.dead = self._insole_fault(left) != ""
-        if right.dead and self._insole_fault(right) == "":
-            right.revive(t_s, lr)
-        elif not right.dead:
+        if right.dead:
+            if self._insole_fault(right) == "":
+                right.revive(t_s, lr)
+        else:
             right.dead = self._insole_fault(right) != ""
         lc = left.contact or left.dead  # a dead insole is read as "may be loaded" (gates use the other foot)
         rc = right.contact or right.dead
@@ -573,6 +590,12 @@ class Detector:
                 return tr
         if not (evl or evr):
             return None
+        return self._events(t_s, evl, evr, lc, rc)
+
+    def _events(self, t_s: float, evl: int, evr: int, lc: bool, rc: bool) -> Transition | None:
+        """Gate, measure and decide this sample's gait events (``lc``/``rc``: the foot may be loaded)."""
+        left = self._left
+        right = self._right
         if (evl | evr) & (_CROSS | _RISE):
             evl = self._gate_cross(t_s, evl, left, right)
             evr = self._gate_cross(t_s, evr, right, left)
