@@ -22,7 +22,8 @@ _HOME = {
     "time_to_ns": "decode", "time_to_s": "decode", "joint_state_to_thighs": "decode", "wrench_to_load": "decode",
     "ns_to_time": "conversions", "thighs_to_joint_state": "conversions", "load_to_wrench": "conversions",
     "mode_to_msg": "conversions", "msg_to_mode": "conversions", "transition_to_msg": "conversions",
-    "msg_to_transition": "conversions",
+    "msg_to_transition": "conversions", "mode_to_id_msg": "conversions", "message_wire": "conversions",
+    "transition_wire": "conversions", "stamp_wire": "conversions", "icf_event_to_msg": "conversions",
 }
 
 __all__ = sorted(_HOME)

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["JOINT_TOPIC", "LOAD_TOPICS", "TRUTH_TOPIC", "MODE_TOPIC", "TRANSITION_TOPIC", "DIAGNOSTICS_TOPIC",
-           "JOINT_NAMES", "DEG_PER_RAD", "RAD_PER_DEG"]
+__all__ = ["JOINT_TOPIC", "LOAD_TOPICS", "TRUTH_TOPIC", "MODE_TOPIC", "MODE_ID_TOPIC", "TRANSITION_TOPIC",
+           "ICF_TOPIC", "DIAGNOSTICS_TOPIC", "JOINT_NAMES", "DEG_PER_RAD", "RAD_PER_DEG"]
 
 #: ``sensor_msgs/JointState``: both thigh angles (rad) with one stamp.
 JOINT_TOPIC = "/ewalk/joint_states"
@@ -20,8 +20,14 @@ LOAD_TOPICS = ("/ewalk/insole/left", "/ewalk/insole/right")
 TRUTH_TOPIC = "/ground_truth/mode"
 #: ``std_msgs/String``: the detected mode label.
 MODE_TOPIC = "/locomotion/mode"
+#: ``std_msgs/UInt8``: the detected mode as its integer (``transition_detector.modes.Mode``: sit 0, walk 1,
+#: stair_ascent 2, stair_descent 3), latched like ``MODE_TOPIC``: a mode a plot can draw.
+MODE_ID_TOPIC = "/locomotion/mode_id"
 #: ``lifecycle_msgs/TransitionEvent``: each detected transition, stamped with its sensor sample.
 TRANSITION_TOPIC = "/locomotion/transition"
+#: ``geometry_msgs/Vector3Stamped`` (debug, ``icf_debug``): per classifier event, ``vector.x`` the ICF value,
+#: ``vector.y`` its cut, ``vector.z`` the index in ``TRANSITIONS`` of the transition it was tested for.
+ICF_TOPIC = "/locomotion/icf"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
 #: Joint names of the eWalk's hips in ``/ewalk/joint_states`` (left, right).

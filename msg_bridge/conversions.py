@@ -13,10 +13,10 @@ from __future__ import annotations
 import math
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from lifecycle_msgs.msg import State, TransitionEvent
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import String, UInt8
 
 from transition_detector.modes import Mode, Transition, transition_name
 
@@ -36,6 +36,11 @@ __all__ = [
     "msg_to_mode",
     "transition_to_msg",
     "msg_to_transition",
+    "mode_to_id_msg",
+    "message_wire",
+    "transition_wire",
+    "stamp_wire",
+    "icf_event_to_msg",
 ]
 
 
@@ -109,3 +114,59 @@ def msg_to_transition(msg: TransitionEvent) -> tuple[int, Mode, Mode]:
     if msg.transition.label and msg.transition.label != transition_name(src, dst):
         raise ValueError(f"TransitionEvent label {msg.transition.label!r} does not match {src.label}->{dst.label}")
     return int(msg.timestamp), src, dst
+
+
+def mode_to_id_msg(mode: Mode) -> UInt8:
+    """``std_msgs/UInt8`` with the mode's integer (sit 0, walk 1, stair_ascent 2, stair_descent 3)."""
+    return UInt8(data=int(Mode(mode)))
+
+
+def message_wire(msg) -> bytes:
+    """The CDR bytes of ``msg`` as rclpy serialises it, for ``publisher.publish(bytes)`` of a message that
+    never changes (built once, published many times)."""
+    from rclpy.serialization import serialize_message
+
+    return serialize_message(msg)
+
+
+#: where ``TransitionEvent.timestamp`` (uint64, the first field) sits in its little-endian CDR bytes
+_STAMP = slice(4, 12)
+
+
+def transition_wire(source: Mode, target: Mode, label: str | None = None) -> bytearray:
+    """A reusable wire template of the :func:`transition_to_msg` message ``source -> target`` (``label``
+    defaults to ``transition_name(source, target)``; ``""`` for a debug sample, ``source == target``).
+    Fill its stamp with :func:`stamp_wire`.  Raises ``ValueError`` if rclpy's CDR does not start with the
+    little-endian header and the stamp (a big-endian host)."""
+    src, dst = Mode(source), Mode(target)
+    m = TransitionEvent()
+    m.timestamp = 0x0102030405060708
+    m.transition.id = 0
+    m.transition.label = transition_name(src, dst) if label is None else label
+    m.start_state = State(id=int(src), label=src.label)
+    m.goal_state = State(id=int(dst), label=dst.label)
+    buf = bytearray(message_wire(m))
+    if bytes(buf[:4]) != b"\x00\x01\x00\x00" or bytes(buf[_STAMP]) != (0x0102030405060708).to_bytes(8, "little"):
+        raise ValueError("TransitionEvent CDR is not little-endian with the stamp first")
+    buf[_STAMP] = bytes(8)
+    return buf
+
+
+def stamp_wire(template: bytearray, stamp_ns: int) -> bytes:
+    """``template`` (from :func:`transition_wire`) with ``timestamp`` = ``stamp_ns``, as bytes to publish."""
+    template[_STAMP] = stamp_ns.to_bytes(8, "little")
+    return bytes(template)
+
+
+def icf_event_to_msg(stamp_ns: int, label: str, value: float, cut: float, index: int,
+                     msg: Vector3Stamped | None = None) -> Vector3Stamped:
+    """A classifier event as ``geometry_msgs/Vector3Stamped`` (built, or ``msg`` refilled): stamp = the
+    sample's, ``frame_id`` = ``label`` (``walk_to_stair_ascent/icf1/left``), ``vector`` = (ICF value, its
+    cut, index of the transition in ``transition_detector.modes.TRANSITIONS``)."""
+    m = msg if msg is not None else Vector3Stamped()
+    m.header.stamp = ns_to_time(stamp_ns)
+    m.header.frame_id = label
+    m.vector.x = float(value)
+    m.vector.y = float(cut)
+    m.vector.z = float(index)
+    return m

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
-__all__ = ["SENSOR", "SENSOR_IN", "LATCHED", "EVENTS", "DIAG"]
+__all__ = ["SENSOR", "SENSOR_IN", "LATCHED", "EVENTS", "DEBUG", "DIAG"]
 
 #: sensor streams: best effort, volatile, keep last 5
 SENSOR = qos_profile_sensor_data
@@ -16,4 +16,7 @@ SENSOR_IN = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT,
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: transitions: reliable, keep last 20
 EVENTS = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+#: debug streams (the ICF values per event): reliable, volatile, keep last 100
+DEBUG = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                   history=HistoryPolicy.KEEP_LAST)
 DIAG = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

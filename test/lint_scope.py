@@ -22,6 +22,7 @@ CHECKED = [
     "transition_detector/plotting.py",
     "transition_detector/reporting.py",
     "transition_detector/training.py",
+    "transition_detector/nodes/bench_latency.py",
     "transition_detector/nodes/bench_ros.py",
     "transition_detector/nodes/common.py",
     "transition_detector/nodes/demo.py",
@@ -32,6 +33,7 @@ CHECKED = [
     "transition_detector/nodes/params_file.py",
     "transition_detector/nodes/recorder.py",
     "transition_detector/nodes/sensor_bridge.py",
+    "transition_detector/nodes/waitset.py",
     "transition_detector/drivers",
     "test/lint_scope.py",
     "test/test_flake8.py",
@@ -45,6 +47,7 @@ CHECKED = [
     "test/test_echo.py",
     "test/test_node_help.py",
     "test/test_ros_sensor_bridge.py",
+    "test/test_waitset.py",
 ]
 
 #: pydocstyle checks the docstrings here do not follow yet (D205/D400/D415: a one-line summary ending in a

@@ -53,8 +53,17 @@ def _run(node):
 
     assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS, node.config_error
     node.trigger_activate()
+    from lifecycle_msgs.msg import TransitionEvent
+    from rclpy.serialization import deserialize_message
+
     got = []
-    node.tr_pub = types.SimpleNamespace(publish=lambda m: got.append((m.timestamp, m.transition.label)))
+
+    def take(m):  # the node may publish a message built once, as its serialised bytes
+        if isinstance(m, (bytes, bytearray, memoryview)):
+            m = deserialize_message(bytes(m), TransitionEvent)
+        got.append((m.timestamp, m.transition.label))
+
+    node.tr_pub = types.SimpleNamespace(publish=take)
     node.mode_pub = types.SimpleNamespace(publish=lambda m: None)
     return got
 

@@ -159,3 +159,145 @@ def test_lifecycle_configure_activate_deactivate_through_the_standard_service():
             assert call(get, GetState.Request()).current_state.label == "inactive"
     finally:
         stop(proc)
+
+
+def _started(proc, needle="activated", budget=30.0) -> str:
+    """Read the node's output until ``needle`` (its log of activation); the lines read so far."""
+    lines = []
+    end = time.monotonic() + budget
+    while time.monotonic() < end:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        lines.append(line)
+        if needle in line:
+            return "".join(lines)
+    raise AssertionError("node never logged " + needle + ":\n" + "".join(lines))
+
+
+@pytest.mark.parametrize("sig_name", ["SIGINT", "SIGTERM"])
+def test_the_wait_set_loop_stops_at_once_on_a_signal(sig_name):
+    """The signal wakes the wait set: the node logs "loop stopped" (its stamp, wall clock) soon after the
+    signal was sent and exits 0.  The figure is printed (``-s``); the assertion's bound is only that the loop
+    reacts to the signal rather than to a timeout or not at all."""
+    import re
+    import signal
+
+    env = ros_env(7)
+    proc = start("detector_node", env)
+    try:
+        _started(proc)
+        time.sleep(0.5)
+        t0 = time.time()
+        proc.send_signal(getattr(signal, sig_name))
+        out, _ = proc.communicate(timeout=15)
+        t_exit = time.time() - t0
+    finally:
+        stop(proc)
+    m = re.search(r"\[(\d+\.\d+)\] \[transition_detector\]: loop stopped", out)
+    assert m, out[-1000:]
+    stopped_ms = (float(m.group(1)) - t0) * 1e3
+    print(f"{sig_name}: loop stopped {stopped_ms:.1f} ms after the signal, process exited after {t_exit * 1e3:.0f} ms")
+    assert proc.returncode == 0, out[-1000:]
+    assert "Traceback" not in out
+    assert stopped_ms < 1000.0
+
+
+def test_mode_id_icf_debug_and_every_sample_outputs():
+    """mode_id follows the mode strings (latched); with icf_debug each transition a classifier decided has its
+    ICF event at its sample (value, cut, index); with debug_every_sample every processed sample has one
+    TransitionEvent stamped with it (start = goal, no label) beside the real transitions."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Vector3Stamped
+    from std_msgs.msg import UInt8
+
+    env = ros_env(8)
+    rec = simulate("stand:1.5,walk:4,stairs_up:4,walk:4,stairs_down:4,walk:3", Subject(name="ros", rate_hz=200.0),
+                   seed=5)
+    offline = replay(rec, Detector.from_yaml()).transitions
+    proc = start("detector_node", env, "icf_debug:=true", "debug_every_sample:=true")
+    try:
+        with probe("outputs") as (node, ex):
+            pj = node.create_publisher(JointState, "/ewalk/joint_states", qos_profile_sensor_data)
+            pl = node.create_publisher(WrenchStamped, "/ewalk/insole/left", qos_profile_sensor_data)
+            pr = node.create_publisher(WrenchStamped, "/ewalk/insole/right", qos_profile_sensor_data)
+            events, modes, ids, icf, diags = [], [], [], [], []
+            node.create_subscription(TransitionEvent, "/locomotion/transition", events.append,
+                                     QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE))
+            node.create_subscription(String, "/locomotion/mode", lambda m: modes.append(m.data), LATCHED)
+            node.create_subscription(UInt8, "/locomotion/mode_id", lambda m: ids.append(m.data), LATCHED)
+            node.create_subscription(Vector3Stamped, "/locomotion/icf", icf.append,
+                                     QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE))
+            node.create_subscription(DiagnosticArray, "/diagnostics", diags.append,
+                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+            assert wait(ex, lambda: min(p.get_subscription_count() for p in (pj, pl, pr)) > 0
+                         and node.count_publishers("/locomotion/icf") > 0), "detector node never matched"
+            assert wait(ex, lambda: ids == [1] and modes == ["walk"]), (ids, modes)  # latched: walk = 1
+            sent = _feed_until_every_sample_returns(ex, (pj, pl, pr), rec, events, diags)
+    finally:
+        stop(proc)
+    run = [m for m in events if m.timestamp >= sent[0]]
+    real = [m for m in run if m.transition.label]
+    samples = [m for m in run if not m.transition.label]
+    assert [(m.timestamp, m.transition.label) for m in real] == \
+        [(int(round(t.t_s * 1e9)) + 1_000_000_000, t.name) for t in offline]
+    assert all(m.start_state.id == m.goal_state.id for m in samples)
+    # every sample once, in order (the first few may still be paired with the warm-up's loads)
+    stamps = [m.timestamp for m in run]
+    assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
+    assert set(stamps) <= set(sent) and len(stamps) >= len(sent) - 5
+    # the mode as an integer, in step with the strings
+    assert [mb.msg_to_mode(String(data=s)).value for s in modes] == ids
+    assert ids[-1] == 1 and len(ids) == 1 + len(offline)
+    _check_icf(icf, offline)
+
+
+def _check_icf(icf: list, offline: list) -> None:
+    """Each transition decided by a classifier has its ICF event: same stamp, its index, value and cut."""
+    from transition_detector.modes import TRANSITIONS
+
+    names = [s.name for s in TRANSITIONS]
+    by_stamp = {}
+    for m in icf:
+        by_stamp.setdefault(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, []).append(m)
+    feature_of = {s.name: s.feature for s in TRANSITIONS}
+    by_classifier = [tr for tr in offline if tr.feature == feature_of[tr.name]]  # not the level-step rule
+    assert len(by_classifier) >= 2, offline
+    for tr in by_classifier:
+        ns = int(round(tr.t_s * 1e9)) + 1_000_000_000
+        hit = [m for m in by_stamp.get(ns, []) if m.header.frame_id.startswith(tr.name + "/")]
+        assert hit, (tr, by_stamp.get(ns))
+        m = hit[0]
+        assert int(m.vector.z) == names.index(tr.name)
+        assert m.header.frame_id == f"{tr.name}/{tr.feature}/{tr.leg}"
+        assert m.vector.x == pytest.approx(tr.value) and m.vector.y == pytest.approx(tr.threshold)
+    assert len(icf) > 3 * len(offline)  # the events that did not decide are there too
+
+
+def _feed_until_every_sample_returns(ex, pubs, rec, events: list, diags: list) -> list:
+    """Warm up until a debug sample comes back, then ``rec`` at 2x real time; the stamps sent."""
+    pj, pl, pr = pubs
+    # warm-up samples (still thighs, unloaded feet: no event) until one comes back as a debug sample
+    ns = 100_000_000
+    while not events and ns < 900_000_000:
+        pl.publish(mb.load_to_wrench(ns, 0.0))
+        pr.publish(mb.load_to_wrench(ns, 0.0))
+        pj.publish(mb.thighs_to_joint_state(ns, 5.0, 5.0))
+        wait(ex, lambda: bool(events), budget=0.02)
+        ns += 1_000_000
+    assert events, "no debug sample came back"
+    assert wait(ex, lambda: _diag_values(diags).get("executor") == "waitset")
+    t_start = time.monotonic()
+    sent = []
+    for t, thl, thr, ll, lr in rec.rows():
+        ns = int(round(t * 1e9)) + 1_000_000_000
+        sent.append(ns)
+        pl.publish(mb.load_to_wrench(ns, ll))
+        pr.publish(mb.load_to_wrench(ns, lr))
+        pj.publish(mb.thighs_to_joint_state(ns, thl, thr))
+        while time.monotonic() - t_start < t / 2:
+            ex.spin_once(timeout_sec=0.0005)
+    done = lambda: sum(1 for m in events if m.timestamp >= sent[0]) >= len(sent) - 5  # noqa: E731
+    assert wait(ex, done, budget=20), (len(events), len(sent))
+    wait(ex, lambda: False, budget=0.5)
+    return sent

@@ -38,27 +38,46 @@ def _ms(x: list[float]) -> dict:
     return {"n": int(len(a)), "p50": float(np.median(a)), "p99": float(np.percentile(a, 99)), "max": float(a.max())}
 
 
-#: variant -> detector node parameters ("bare" is the do-nothing floor)
+#: variant -> detector node parameters ("bare" and "bare-waitset" are the do-nothing floors)
 VARIANTS = {
-    "bare": None,
-    "events": {"executor": "events"},                      # the shipped configuration
+    "bare": None,                                          # three raw subscriptions, EventsExecutor spin_once loop
+    "bare-waitset": None,                                  # three raw subscriptions, the wait-set loop (the floor)
+    "waitset": {"executor": "waitset"},                    # the shipped configuration
+    "events": {"executor": "events"},                      # rclpy's EventsExecutor instead
     "single": {"executor": "single"},                      # SingleThreadedExecutor instead
     "events-objects": {"executor": "events", "raw_input": "false"},   # rclpy message objects instead of raw
 }
 
 
 def ros_section(quick: bool = False, progress=print) -> dict:
-    """The ``ros`` section of ``transition-detector benchmark`` (``--quick``: 3 s at 1 kHz per executor)."""
-    plan = [(v, 1000.0, 3.0) for v in ("bare", "events", "single")] if quick else None
+    """The ``ros`` section of ``transition-detector benchmark`` (``--quick``: 3 s at 1 kHz per variant)."""
+    plan = [(v, 1000.0, 3.0) for v in ("bare-waitset", "waitset", "bare", "events", "single")] if quick else None
     return bench_ros(plan, progress=progress)
+
+
+def cpu_section(seconds: float = 10.0, repeats: int = 3, rate: float = 1000.0, progress=print) -> dict:
+    """The detector node's CPU against the wait-set floor, alternating floor and node ``repeats`` times (one
+    run: a ratio survives the load of a shared machine better than either figure).  Returns the runs and,
+    per variant, the median CPU % and its ratio to the floor's median."""
+    variants = ("bare-waitset", "waitset", "events")
+    plan = [(v, rate, seconds) for _ in range(repeats) for v in variants]
+    res = bench_ros(plan, progress=progress)
+    med = {}
+    for v in variants:
+        cpu = [r["detector_cpu_pct"] for r in res["runs"] if r["executor"] == v and "error" not in r]
+        med[v] = float(np.median(cpu)) if cpu else float("nan")
+    floor = med["bare-waitset"]
+    res["cpu_median_pct"] = med
+    res["ratio_to_floor"] = {v: med[v] / floor for v in variants}
+    return res
 
 
 def bench_ros(plan=None, progress=print) -> dict:
     """``plan``: list of (variant, rate Hz, seconds)."""
     if plan is None:
-        plan = [("bare", 1000.0, 60.0), ("events", 1000.0, 60.0), ("single", 1000.0, 20.0),
-                ("events-objects", 1000.0, 20.0)]
-        plan += [(v, r, 20.0) for r in (2000.0, 5000.0) for v in ("bare", "events", "single")]
+        plan = [("bare-waitset", 1000.0, 60.0), ("waitset", 1000.0, 60.0), ("bare", 1000.0, 20.0),
+                ("events", 1000.0, 20.0), ("single", 1000.0, 20.0), ("events-objects", 1000.0, 20.0)]
+        plan += [(v, r, 20.0) for r in (2000.0, 5000.0) for v in ("bare-waitset", "waitset", "events")]
     from transition_detector.nodes.common import loopback_env
 
     env = loopback_env()
@@ -104,7 +123,7 @@ def _one(env: dict, ex_name: str, rate: float, seconds: float) -> dict:
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, diags.append, DIAG)
         end = time.monotonic() + 20
         while time.monotonic() < end and (node.count_subscribers(JOINT_TOPIC) < 2
-                                          or (ex_name != "bare" and node.count_publishers(TRANSITION_TOPIC) < 1)):
+                                          or (VARIANTS[ex_name] and node.count_publishers(TRANSITION_TOPIC) < 1)):
             ex.spin_once(timeout_sec=0.05)
         time.sleep(1.0)  # imports and first calls done before the clock starts
         pub = subprocess.Popen([sys.executable, "-m", "transition_detector.nodes.bench_ros", "publish",
@@ -135,8 +154,8 @@ def _one(env: dict, ex_name: str, rate: float, seconds: float) -> dict:
 
 
 def _detector_cmd(ex_name: str) -> list[str]:
-    if ex_name == "bare":  # the floor: three raw subscriptions that do nothing, EventsExecutor
-        return [sys.executable, "-m", "transition_detector.nodes.bench_ros", "bare"]
+    if ex_name in ("bare", "bare-waitset"):  # the floors: three raw subscriptions that do nothing
+        return [sys.executable, "-m", "transition_detector.nodes.bench_ros", ex_name]
     cmd = [sys.executable, "-m", "transition_detector.nodes.detector_node", "--ros-args"]
     for k, v in VARIANTS[ex_name].items():
         cmd += ["-p", f"{k}:={v}"]
@@ -156,7 +175,7 @@ def _run_figures(ex_name: str, rate: float, seconds: float, published: float, pu
     # the two-hop figure's base is the one-hop of the same run
     return {"executor": ex_name, "rate_hz": rate, "seconds": seconds, "published": int(published),
             "achieved_hz": published / pub_seconds, "processed": processed, "stale_load_skips": stale,
-            "drops": (int(published) - processed - stale) if ex_name != "bare" else None,
+            "drops": (int(published) - processed - stale) if VARIANTS[ex_name] else None,
             "detector_cpu_pct": cpu_pct,
             "processing_p99_us": max(steady) if steady else float("nan"),
             "processing_p99_us_windows": p99s,
@@ -216,25 +235,31 @@ def _publish(rate: float, seconds: float, subscribers: int) -> int:
     return 0
 
 
-def _bare() -> int:
-    """The floor of the ROS figures: the detector's three subscriptions, raw, doing nothing."""
+def _bare(waitset: bool = False) -> int:
+    """The floors of the ROS figures: the detector's three subscriptions, raw, doing nothing; spun by the
+    EventsExecutor, or (``waitset``) taken by :class:`~transition_detector.nodes.waitset.WaitSetLoop` from a
+    node without parameter services or timers (nothing to service between samples)."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.experimental import EventsExecutor
 
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
 
+    from transition_detector.nodes import waitset as ws
     from transition_detector.nodes.common import SENSOR_IN
 
     rclpy.init()
-    node = rclpy.create_node("bench_bare")
+    node = rclpy.create_node("bench_bare", start_parameter_services=not waitset)
+    group = ws.TakenByLoop() if waitset else None
     for cls, topic in ((JointState, "/ewalk/joint_states"), (WrenchStamped, "/ewalk/insole/left"),
                        (WrenchStamped, "/ewalk/insole/right")):
-        node.create_subscription(cls, topic, lambda raw: None, SENSOR_IN, raw=True)
-    ex = EventsExecutor()
+        node.create_subscription(cls, topic, lambda raw: None, SENSOR_IN, raw=True, callback_group=group)
+    ex = SingleThreadedExecutor() if waitset else EventsExecutor()
     ex.add_node(node)
     try:
+        if waitset:
+            ws.WaitSetLoop(node, ex).run()
         while rclpy.ok():
             ex.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -243,17 +268,31 @@ def _bare() -> int:
     return 0
 
 
+def _print_cpu(res: dict) -> int:
+    print(f"{'variant':14} {'CPU % of a core (runs)':34} {'median':>7} {'x floor':>8} {'drops':>6}")
+    for v, med in res["cpu_median_pct"].items():
+        runs = [r for r in res["runs"] if r["executor"] == v]
+        cpus = " ".join(f"{r.get('detector_cpu_pct', float('nan')):5.1f}" for r in runs)
+        drops = sum(r.get("drops") or 0 for r in runs)
+        print(f"{v:14} {cpus:34} {med:7.1f} {res['ratio_to_floor'][v]:8.2f} {drops:6d}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="bench_ros")
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("bare")
+    sub.add_parser("bare-waitset")
+    sub.add_parser("cpu", help="the detector node's CPU against the wait-set floor (alternating runs)")
     p = sub.add_parser("publish")
     p.add_argument("--rate", type=float, required=True)
     p.add_argument("--seconds", type=float, required=True)
     p.add_argument("--subscribers", type=int, default=1)
     a = ap.parse_args(argv)
-    if a.cmd == "bare":
-        return _bare()
+    if a.cmd in ("bare", "bare-waitset"):
+        return _bare(a.cmd == "bare-waitset")
+    if a.cmd == "cpu":
+        return _print_cpu(cpu_section())
     return _publish(a.rate, a.seconds, a.subscribers)
 
 

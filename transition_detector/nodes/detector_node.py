@@ -4,9 +4,30 @@ Subscribes ``/ewalk/joint_states`` (sensor_msgs/JointState, rad) and
 ``/ewalk/insole/{left,right}`` (geometry_msgs/WrenchStamped, ``force.z`` N);
 runs :class:`transition_detector.Detector` once per joint-state sample;
 publishes ``/locomotion/mode`` (std_msgs/String, reliable + transient-local,
-depth 1, on change), ``/locomotion/transition`` (lifecycle_msgs/TransitionEvent,
+depth 1, on change), ``/locomotion/mode_id`` (std_msgs/UInt8, the ``Mode``
+integer, same QoS), ``/locomotion/transition`` (lifecycle_msgs/TransitionEvent,
 reliable, depth 20) and ``/diagnostics`` once a second.  Driven by the
 subscriptions, not by a timer.
+
+The loop (``executor``): ``waitset`` (default) takes the three sensor topics
+raw from one rcl wait set (:mod:`transition_detector.nodes.waitset`) and
+services the lifecycle and parameter services, QoS events and the
+/diagnostics timer through a SingleThreadedExecutor when they are ready
+(checked every 50 ms); it falls back to ``events`` when this rclpy has no wait
+set to use.  ``events`` spins rclpy's EventsExecutor, ``single`` a
+SingleThreadedExecutor.  What each costs: docs/BENCHMARKS.md.
+
+What is published is built once, at configure, as wire bytes (one per mode and
+per pair of modes) and reused: a transition costs its three ``publish(bytes)``
+(``reuse_messages:=false`` builds rclpy messages each time, for the benchmark).
+
+Debug outputs, off by default: ``debug_every_sample`` publishes a
+TransitionEvent for every processed sample, stamped with that sample (start
+and goal state both the current mode, empty label: not a transition), so an
+outside subscriber can measure the latency on every sample;
+``icf_debug`` publishes ``/locomotion/icf`` (geometry_msgs/Vector3Stamped, see
+:meth:`DetectorNode._on_event`): per classifier event the ICF value, its cut
+and the transition it was tested for.
 
 Pairing loads with joint samples is by stamp (:mod:`transition_detector.pairing`,
 the rule bag replay applies too), so that the live output equals an offline
@@ -62,15 +83,20 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.parameter import Parameter
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from lifecycle_msgs.msg import TransitionEvent
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import String, UInt8
 
 import msg_bridge as mb
+import msg_bridge.conversions as conv
+from msg_bridge.contract import ICF_TOPIC, MODE_ID_TOPIC
+from msg_bridge.qos import DEBUG
 from transition_detector.config import PARAMETERS, load_config
 from transition_detector.detector import Detector
+from transition_detector.modes import TRANSITIONS, Mode
 from transition_detector.pairing import HISTORY, LOAD_MAX_AGE_S, load_at, stamp_s
+from transition_detector.nodes import waitset
 from transition_detector.nodes.common import (DIAG, DIAGNOSTICS_TOPIC, EVENTS, JOINT_TOPIC, LATCHED, LOAD_TOPICS,
                                               MODE_TOPIC, OK, SENSOR_IN, STALE, TRANSITION_TOPIC, WARN,
                                               Params, StampGaps, diagnostic_array, fail, run_node)
@@ -84,23 +110,7 @@ _HOLD_MAX = 20_000     # samples of a new time base held aside, at most
 class DetectorNode(LifecycleNode):
     def __init__(self, **kwargs) -> None:
         super().__init__("transition_detector", **kwargs)
-        P = Params(self)
-        self.thresholds_file = P.declare("thresholds_file", "", "thresholds YAML; empty = the packaged "
-                                         "config/thresholds.yaml")
-        self.backend = P.declare("backend", "threshold", "classifier back end", choices=("threshold", "model"))
-        self.autostart = P.declare("autostart", True, "configure and activate at start-up")
-        self.executor_kind = P.declare("executor", "events", "rclpy executor: single (SingleThreadedExecutor) or "
-                                       "events (rclpy.experimental.EventsExecutor)", choices=("single", "events"))
-        self.raw_input = P.declare("raw_input", True, "read the sensor messages from their wire bytes (msg_bridge.cdr) "
-                                   "instead of rclpy message objects (an A/B switch for the benchmark)")
-        self.load_max_age_s = P.declare("load_max_age_s", LOAD_MAX_AGE_S, "a paired foot load older than this "
-                                        "makes the "
-                                        "sample stale (counted, skipped) [s]", 0.001, 10.0)
-        self.load_wait_s = P.declare("load_wait_s", 0.01, "wait at most this much later data for a sample's "
-                                     "loads [s]", 0.0, 1.0)
-        for k, spec in PARAMETERS.items():
-            P.declare(k, float(spec.default), f"{spec.description} [{spec.unit}]", spec.lo, spec.hi)
-        P.check()
+        self._declare_parameters()
         # the core parameters the user gave (command line, params file, constructor); the
         # thresholds file's detector: section gives the others
         overrides = getattr(self, "_parameter_overrides", {})
@@ -110,8 +120,11 @@ class DetectorNode(LifecycleNode):
         self.det: Detector | None = None
         self.config_error = ""
         self.active = False
-        self.mode_pub = self.tr_pub = None
+        self.mode_pub = self.tr_pub = self.mode_id_pub = self.icf_pub = None
+        self.take_group = None         # the callback group of the sensor subscriptions (the wait-set loop's)
+        self.executor_in_use = self.executor_kind
         self._subs: list = []
+        self._sample_ns = 0            # sensor stamp of the sample the core is running (for the ICF events)
         self.loads = (deque(maxlen=HISTORY), deque(maxlen=HISTORY))  # (ns, N)
         self.pending: deque = deque()  # (core ns, sensor ns, thl, thr)
         self.held: list = []           # samples of a possible new time base: (ns, thl, thr)
@@ -139,6 +152,35 @@ class DetectorNode(LifecycleNode):
         if srv is not None:
             self._change_state_cb = srv.callback
             srv.callback = self._on_change_state
+
+    def _declare_parameters(self) -> None:
+        """Every parameter, with its description and range; a bad value raises ParamError naming them all."""
+        P = Params(self)
+        self.thresholds_file = P.declare("thresholds_file", "", "thresholds YAML; empty = the packaged "
+                                         "config/thresholds.yaml")
+        self.backend = P.declare("backend", "threshold", "classifier back end", choices=("threshold", "model"))
+        self.autostart = P.declare("autostart", True, "configure and activate at start-up")
+        self.executor_kind = P.declare("executor", "waitset", "the loop: waitset (the sensor topics taken raw from "
+                                       "one rcl wait set, the rest through an executor; falls back to events), "
+                                       "events (rclpy.experimental.EventsExecutor) or single "
+                                       "(SingleThreadedExecutor)", choices=("waitset", "events", "single"))
+        self.reuse_messages = P.declare("reuse_messages", True, "publish wire bytes built once at configure "
+                                        "(false: build rclpy messages per publish; an A/B switch for the benchmark)")
+        self.debug_every_sample = P.declare("debug_every_sample", False, "debug: publish a TransitionEvent on "
+                                            "/locomotion/transition for every processed sample, stamped with it "
+                                            "(start = goal = the current mode, empty label), to measure latency")
+        self.icf_debug = P.declare("icf_debug", False, "debug: publish /locomotion/icf (Vector3Stamped: ICF value, "
+                                   "its cut, index of the transition tested) at every classifier event")
+        self.raw_input = P.declare("raw_input", True, "read the sensor messages from their wire bytes (msg_bridge.cdr) "
+                                   "instead of rclpy message objects (an A/B switch for the benchmark)")
+        self.load_max_age_s = P.declare("load_max_age_s", LOAD_MAX_AGE_S, "a paired foot load older than this "
+                                        "makes the "
+                                        "sample stale (counted, skipped) [s]", 0.001, 10.0)
+        self.load_wait_s = P.declare("load_wait_s", 0.01, "wait at most this much later data for a sample's "
+                                     "loads [s]", 0.0, 1.0)
+        for k, spec in PARAMETERS.items():
+            P.declare(k, float(spec.default), f"{spec.description} [{spec.unit}]", spec.lo, spec.hi)
+        P.check()
 
     # -- lifecycle -------------------------------------------------------------
     def _on_change_state(self, req, resp):
@@ -187,7 +229,9 @@ class DetectorNode(LifecycleNode):
         self.adopt_ns = int(max(ev.resync_s, ev.max_gap_s) * 1e9)
         self._reset_stream()
         self.mode_pub = self.create_publisher(String, MODE_TOPIC, LATCHED)
+        self.mode_id_pub = self.create_publisher(UInt8, MODE_ID_TOPIC, LATCHED)
         self.tr_pub = self.create_publisher(TransitionEvent, TRANSITION_TOPIC, EVENTS)
+        self._build_outputs()
         # raw=True: the wire bytes, read by msg_bridge.cdr in 1-3 us instead of rclpy's 40-55 us
         # deserialisation per message (docs/BENCHMARKS.md)
         raw = self.raw_input
@@ -195,18 +239,68 @@ class DetectorNode(LifecycleNode):
             self._read_joints, self._read_load = mb.joint_state_cdr_to_thighs, mb.wrench_cdr_to_load
         else:
             self._read_joints, self._read_load = mb.joint_state_to_thighs, mb.wrench_to_load
+        group = self.take_group
         self._subs = [
-            self.create_subscription(JointState, JOINT_TOPIC, self.on_joints, SENSOR_IN, raw=raw),
-            self.create_subscription(WrenchStamped, LOAD_TOPICS[0], lambda m: self.on_load(0, m), SENSOR_IN, raw=raw),
-            self.create_subscription(WrenchStamped, LOAD_TOPICS[1], lambda m: self.on_load(1, m), SENSOR_IN, raw=raw),
+            self.create_subscription(JointState, JOINT_TOPIC, self.on_joints, SENSOR_IN, raw=raw,
+                                     callback_group=group),
+            self.create_subscription(WrenchStamped, LOAD_TOPICS[0], self.on_load_left, SENSOR_IN, raw=raw,
+                                     callback_group=group),
+            self.create_subscription(WrenchStamped, LOAD_TOPICS[1], self.on_load_right, SENSOR_IN, raw=raw,
+                                     callback_group=group),
         ]
         self.get_logger().info(f"configured: {cfg.source}, back end {self.backend}"
                                + (f", parameters {', '.join(sorted(self.explicit))} from ROS" if self.explicit else ""))
         return TransitionCallbackReturn.SUCCESS
 
+    def _build_outputs(self) -> None:
+        """What is published, built once: wire bytes per mode and per pair of modes, the ICF event rules."""
+        modes = tuple(Mode)
+        self._mode_wire = {m: conv.message_wire(mb.mode_to_msg(m)) for m in modes}
+        self._mode_id_wire = {m: conv.message_wire(conv.mode_to_id_msg(m)) for m in modes}
+        self._tr_wire = {(a, b): conv.transition_wire(a, b, "" if a == b else None) for a in modes for b in modes}
+        self._icf_msg = Vector3Stamped()
+        # (mode, event kind) -> (index in TRANSITIONS, feature, classifier config, labels per leg)
+        self._icf_rules = {(s.source, int(s.event)): (float(i), s.feature, self.det.config.classifiers[s.name],
+                                                      {leg: f"{s.name}/{s.feature}/{leg}" for leg in ("left", "right")})
+                           for i, s in enumerate(TRANSITIONS)}
+        if self.icf_debug:
+            self.icf_pub = self.create_publisher(Vector3Stamped, ICF_TOPIC, DEBUG)
+            self.det.set_event_sink(self._on_event)
+
+    def _publish_mode(self, mode: Mode) -> None:
+        if self.reuse_messages:
+            self.mode_pub.publish(self._mode_wire[mode])
+            self.mode_id_pub.publish(self._mode_id_wire[mode])
+        else:
+            self.mode_pub.publish(mb.mode_to_msg(mode))
+            self.mode_id_pub.publish(conv.mode_to_id_msg(mode))
+
+    def _on_event(self, t_s: float, leg: str, kind, x: float, features: dict) -> None:
+        """The core's event sink (``icf_debug``): one ``/locomotion/icf`` message per classifier event.
+
+        Type: ``geometry_msgs/Vector3Stamped``, from common_interfaces, because Foxglove plots its numbers
+        directly and against ``header.stamp`` (here the sensor sample's stamp, so the values line up with the
+        thigh angles of the same bag): ``vector.x`` = the ICF value tested (deg, or deg/s for ICF-3),
+        ``vector.y`` = the classifier's cut nearest to it (same unit), ``vector.z`` = index in
+        ``transition_detector.modes.TRANSITIONS`` of the transition it was tested for (0 W->S, 1 S->W,
+        2 W->SA, 3 SA->W, 4 W->SD, 5 SD->W: a plot selects one with ``{vector.z==2}``), ``header.frame_id``
+        = a readable label, ``walk_to_stair_ascent/icf1/left`` (not a TF frame).  Rejected: Float64MultiArray
+        (no stamp, anonymous fields), diagnostic_msgs/KeyValue and String (text only), JointState (named
+        arrays of a different meaning); a message of our own is not in common_interfaces and would need an
+        interface package.  An event the current mode has no classifier for is not published, and one the
+        one-step rule skips is (the core does not tell); a transition decided by another rule (the level
+        step that ends a stair mode, quiet standing, posture after a gap) has no event here."""
+        rule = self._icf_rules.get((self.det.mode, int(kind)))
+        if rule is None or not self.active:
+            return
+        index, feature, cfg, labels = rule
+        value = features.get(feature, x)
+        self.icf_pub.publish(conv.icf_event_to_msg(self._sample_ns, labels[leg], value, cfg.nearest_threshold(value),
+                                                   index, self._icf_msg))
+
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = True
-        self.mode_pub.publish(mb.mode_to_msg(self.det.mode))
+        self._publish_mode(self.det.mode)
         self.get_logger().info(f"activated: publishing, mode {self.det.mode.label} ({self.det.mode_reason})")
         return super().on_activate(state)
 
@@ -236,10 +330,10 @@ class DetectorNode(LifecycleNode):
         for s in self._subs:
             self.destroy_subscription(s)
         self._subs = []
-        for p in (self.mode_pub, self.tr_pub):
+        for p in (self.mode_pub, self.tr_pub, self.mode_id_pub, self.icf_pub):
             if p is not None:
                 self.destroy_publisher(p)
-        self.mode_pub = self.tr_pub = None
+        self.mode_pub = self.tr_pub = self.mode_id_pub = self.icf_pub = None
         self.det = None
         self._reset_stream()
 
@@ -253,6 +347,12 @@ class DetectorNode(LifecycleNode):
         self.newest_core = -1
 
     # -- data ------------------------------------------------------------------
+    def on_load_left(self, raw: bytes) -> None:
+        self.on_load(0, raw)
+
+    def on_load_right(self, raw: bytes) -> None:
+        self.on_load(1, raw)
+
     def on_load(self, side: int, raw: bytes) -> None:
         try:
             ns, v = self._read_load(raw)
@@ -338,14 +438,24 @@ class DetectorNode(LifecycleNode):
                 self.stale_loads += 1
                 continue
             t0 = time.perf_counter()
+            self._sample_ns = ns
             tr = self.det.update(stamp_s(core), thl, thr, ll, lr)
             self.proc_us.append((time.perf_counter() - t0) * 1e6)
             self.processed += 1
             if tr is not None:
                 self.transitions += 1
                 if self.active:
-                    self.tr_pub.publish(mb.transition_to_msg(tr, ns))
-                    self.mode_pub.publish(mb.mode_to_msg(tr.target))
+                    self._publish_transition(tr, ns)
+            elif self.debug_every_sample and self.active:
+                mode = self.det.mode
+                self.tr_pub.publish(conv.stamp_wire(self._tr_wire[(mode, mode)], ns))
+
+    def _publish_transition(self, tr, ns: int) -> None:
+        if self.reuse_messages:
+            self.tr_pub.publish(conv.stamp_wire(self._tr_wire[(tr.source, tr.target)], ns))
+        else:
+            self.tr_pub.publish(mb.transition_to_msg(tr, ns))
+        self._publish_mode(tr.target)
 
     # -- /diagnostics ------------------------------------------------------------
     def diagnostic_values(self) -> tuple[bytes, str, dict]:
@@ -375,7 +485,7 @@ class DetectorNode(LifecycleNode):
                      "time_base_changes": self.time_base_changes, "held_samples": len(self.held),
                      "pending": len(self.pending), "pending_max": self.pending_max,
                      "stale_load_samples": self.stale_loads, "bad_messages": self.bad_msgs,
-                     "backend": self.backend, "active": self.active})
+                     "backend": self.backend, "active": self.active, "executor": self.executor_in_use})
         if det is None:
             lvl, msg = WARN, self.config_error or "not configured"
         elif window == 0:
@@ -398,17 +508,33 @@ _JUMP_SLACK_NS = int(_JUMP_SLACK_S * 1e9)
 
 
 def _run(node: DetectorNode) -> int | None:
-    if node.executor_kind == "events":
+    kind = node.executor_kind
+    if kind == "waitset" and not waitset.AVAILABLE:
+        node.get_logger().warning("executor waitset: this rclpy has no wait set in its implementation module; "
+                                  "using the EventsExecutor")
+        kind = "events"
+    node.executor_in_use = kind
+    if kind == "events":
         from rclpy.experimental import EventsExecutor
 
         executor = EventsExecutor()
     else:
         executor = SingleThreadedExecutor()
+    if kind == "waitset":
+        node.take_group = waitset.TakenByLoop()  # before configure creates the subscriptions
     executor.add_node(node)
     if node.autostart:
         if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
             return fail("detector", node.config_error or "configure failed")
         node.trigger_activate()
+    if kind == "waitset":
+        loop = waitset.WaitSetLoop(node, executor)
+        try:
+            loop.run()
+        finally:  # also on the signal's KeyboardInterrupt: the moment the loop stopped, in the log
+            node.get_logger().info(f"loop stopped: {loop.wakes} wakes, {loop.checks} housekeeping checks, "
+                                   f"{loop.serviced} service/timer callbacks")
+        return None
     while rclpy.ok():  # spun with a timeout: the EventsExecutor ignores signals otherwise
         executor.spin_once(timeout_sec=0.1)
     return None
