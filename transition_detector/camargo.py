@@ -105,6 +105,79 @@ def plate_onsets(rec: Recording) -> list[tuple[float, str]]:
     return list(rec.meta.get("plate_heel_strikes", []))
 
 
+_IK_COLUMNS = ("Header", "pelvis_tilt", "pelvis_ty", "hip_flexion_l", "hip_flexion_r", "knee_angle_l", "knee_angle_r")
+_LEGS = ("left", "right")
+
+
+def _check_options(contact: str, kinematic: str) -> None:
+    if contact not in ("plates", "kinematic"):
+        raise RecordingError(f"contact: {contact!r}; allowed: plates, kinematic")
+    if kinematic not in ("foot_height", "knee"):
+        raise RecordingError(f"kinematic: {kinematic!r}; allowed: foot_height, knee")
+
+
+def _thighs_and_kinematic_contact(ik, ik_path: Path, kinematic: str):
+    """(time s, thigh angle per leg, kinematic contact per leg) from the IK table."""
+    for col in _IK_COLUMNS:
+        if col not in ik.columns:
+            raise RecordingError(f"{ik_path}: column {col!r} missing from the IK table")
+    t = ik["Header"].to_numpy(dtype=float)
+    tilt = ik["pelvis_tilt"].to_numpy(dtype=float)
+    theta = {leg: ik[f"hip_flexion_{leg[0]}"].to_numpy(dtype=float) + tilt for leg in _LEGS}
+    knee = {leg: ik[f"knee_angle_{leg[0]}"].to_numpy(dtype=float) for leg in _LEGS}
+    if kinematic == "knee":
+        kin = {leg: _knee_contact(t, -knee[leg], 35.0, 0.05) for leg in _LEGS}
+    else:
+        pel_y = ik["pelvis_ty"].to_numpy(dtype=float)
+        kin = {leg: _foot_height_contact(t, theta[leg], knee[leg], pel_y, 0.03) for leg in _LEGS}
+    return t, theta, kin
+
+
+def _plate_forces(fp, t: np.ndarray) -> tuple[dict[str, np.ndarray], float]:
+    """The plates' vertical forces resampled at ``t``, and the body weight
+    (median total force while loaded; 700 N if the plates barely see any)."""
+    tf = fp["Header"].to_numpy(dtype=float)
+    plates = {c: np.interp(t, tf, fp[c].to_numpy(dtype=float)) for c in PLATE_COLUMNS if c in fp.columns}
+    total = sum(plates.values()) if plates else np.zeros(len(t))
+    loaded = total[total > 200.0]
+    bw = float(np.median(loaded)) if len(loaded) > 20 else 700.0
+    return plates, bw
+
+
+def _nearest_leg(t: np.ndarray, s: int, kin_on: dict[str, list[int]]) -> str | None:
+    """The leg whose kinematic contact onset is nearest the plate onset at
+    index ``s`` (within 0.25 s), or None."""
+    best = None
+    for leg in _LEGS:
+        for ks in kin_on[leg]:
+            d = abs(t[ks] - t[s])
+            if d < 0.25 and (best is None or d < best[0]):
+                best = (d, leg)
+    return None if best is None else best[1]
+
+
+def _apply_plates(t, kin, plates, loads) -> list[tuple[float, str]]:
+    """Give each plate stance's force to the nearest leg's overlapping
+    kinematic stance (in ``loads``, in place); the plates' heel strikes."""
+    onsets: list[tuple[float, str]] = []
+    kin_on = {leg: [s for s, _ in _intervals(kin[leg])] for leg in _LEGS}
+    for f in plates.values():
+        for s, e in _intervals(f > PLATE_ON_N):
+            if e - s < 10:  # < 50 ms: a touch, not a stance
+                continue
+            leg = _nearest_leg(t, s, kin_on)
+            if leg is None:
+                continue
+            # the whole kinematic stance that overlaps the plate takes the plate's force
+            seg = [(a, b) for a, b in _intervals(kin[leg]) if a < e and t[b - 1] > t[s] - 0.3]
+            lo = min([s] + [a for a, _ in seg])
+            hi = max([e] + [b for _, b in seg])
+            loads[leg][lo:hi] = f[lo:hi]
+            if s > 0 and f[s - 1] <= PLATE_ON_N:
+                onsets.append((float(t[s]), leg))
+    return onsets
+
+
 def read_camargo(ik_path: str | Path, contact: str = "plates", kinematic: str = "foot_height") -> Recording:
     """Read one trial, given the path of its ``ik/<trial>.mat`` file.
 
@@ -115,54 +188,14 @@ def read_camargo(ik_path: str | Path, contact: str = "plates", kinematic: str = 
     ``knee``.
     """
     ik_path = Path(ik_path)
-    if contact not in ("plates", "kinematic"):
-        raise RecordingError(f"contact: {contact!r}; allowed: plates, kinematic")
-    if kinematic not in ("foot_height", "knee"):
-        raise RecordingError(f"kinematic: {kinematic!r}; allowed: foot_height, knee")
+    _check_options(contact, kinematic)
     root = ik_path.parent.parent
     ik = _load(ik_path)
     fp = _load(root / "fp" / ik_path.name)
-    for col in ("Header", "pelvis_tilt", "pelvis_ty", "hip_flexion_l", "hip_flexion_r", "knee_angle_l", "knee_angle_r"):
-        if col not in ik.columns:
-            raise RecordingError(f"{ik_path}: column {col!r} missing from the IK table")
-    t = ik["Header"].to_numpy(dtype=float)
-    tilt = ik["pelvis_tilt"].to_numpy(dtype=float)
-    theta = {leg: ik[f"hip_flexion_{leg[0]}"].to_numpy(dtype=float) + tilt for leg in ("left", "right")}
-    knee = {leg: ik[f"knee_angle_{leg[0]}"].to_numpy(dtype=float) for leg in ("left", "right")}
-    if kinematic == "knee":
-        kin = {leg: _knee_contact(t, -knee[leg], 35.0, 0.05) for leg in ("left", "right")}
-    else:
-        pel_y = ik["pelvis_ty"].to_numpy(dtype=float)
-        kin = {leg: _foot_height_contact(t, theta[leg], knee[leg], pel_y, 0.03) for leg in ("left", "right")}
-    tf = fp["Header"].to_numpy(dtype=float)
-    plates = {c: np.interp(t, tf, fp[c].to_numpy(dtype=float)) for c in PLATE_COLUMNS if c in fp.columns}
-    total = sum(plates.values()) if plates else np.zeros(len(t))
-    loaded = total[total > 200.0]
-    bw = float(np.median(loaded)) if len(loaded) > 20 else 700.0
-    loads = {leg: np.where(kin[leg], bw / 2, 0.0) for leg in ("left", "right")}
-    onsets: list[tuple[float, str]] = []
-    if contact == "plates":
-        kin_on = {leg: [s for s, _ in _intervals(kin[leg])] for leg in ("left", "right")}
-        for col, f in plates.items():
-            for s, e in _intervals(f > PLATE_ON_N):
-                if e - s < 10:  # < 50 ms: a touch, not a stance
-                    continue
-                best = None
-                for leg in ("left", "right"):
-                    for ks in kin_on[leg]:
-                        d = abs(t[ks] - t[s])
-                        if d < 0.25 and (best is None or d < best[0]):
-                            best = (d, leg)
-                if best is None:
-                    continue
-                leg = best[1]
-                # the whole kinematic stance that overlaps the plate takes the plate's force
-                seg = [(a, b) for a, b in _intervals(kin[leg]) if a < e and t[b - 1] > t[s] - 0.3]
-                lo = min([s] + [a for a, _ in seg])
-                hi = max([e] + [b for _, b in seg])
-                loads[leg][lo:hi] = f[lo:hi]
-                if s > 0 and f[s - 1] <= PLATE_ON_N:
-                    onsets.append((float(t[s]), leg))
+    t, theta, kin = _thighs_and_kinematic_contact(ik, ik_path, kinematic)
+    plates, bw = _plate_forces(fp, t)
+    loads = {leg: np.where(kin[leg], bw / 2, 0.0) for leg in _LEGS}
+    onsets = _apply_plates(t, kin, plates, loads) if contact == "plates" else []
     name = ik_path.stem
     return Recording(
         t, theta["left"], theta["right"], loads["left"], loads["right"],

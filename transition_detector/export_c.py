@@ -104,11 +104,9 @@ def _cname(name: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in name)
 
 
-def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, str]:
-    """The (C source, header) text for ``config`` (threshold back end)."""
+def _rules(config: DetectorConfig) -> tuple[dict, dict]:
+    """Per mode, [spec, classifier, gates] as Detector._build_rules binds them; the walking-side cuts."""
     ev = config.events
-    guard = _cname(name).upper() + "_H"
-    # -- the rules, as Detector.__init__ builds them -------------------------------------
     rules: dict[Mode, list] = {m: [] for m in Mode}
     for spec in TRANSITIONS:
         cfg = config.classifiers[spec.name]
@@ -131,6 +129,11 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
             lo = config.classifiers[spec.name].intervals[0][0]
             if math.isfinite(lo):
                 walk_cuts[spec.feature] = lo
+    return rules, walk_cuts
+
+
+def _params(ev) -> str:
+    """The event parameters as C constants (doubles bit for bit, flags and counts as macros)."""
     level = {
         Mode.STAIR_DESCENT: ev.level_contra_deg if ev.level_contra_deg > -60.0 else -math.inf,
         Mode.STAIR_ASCENT: ev.level_contra_ascent_deg if ev.level_contra_ascent_deg > -60.0 else -math.inf,
@@ -153,12 +156,17 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
         ("TOL", ev.fault_load_tol_n),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
-               ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))), ("POSTURE", int(bool(ev.posture_mode))),
+               ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))),
+               ("POSTURE", int(bool(ev.posture_mode))),
                ("ADAPT_N", int(ev.adapt_min_strides))]
     params = "".join(f"static const double P_{k} = {_d(v)};\n" for k, v in consts)
     params += "".join(f"#define P_{k} {v}\n" for k, v in iconsts)
 
-    # -- deciders and nearest thresholds ---------------------------------------------------
+    return params
+
+
+def _deciders(config: DetectorConfig) -> str:
+    """Per transition, its decision and its nearest-threshold function."""
     funcs = []
     for spec in TRANSITIONS:
         cfg = config.classifiers[spec.name]
@@ -166,7 +174,11 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
         funcs.append(f"/* {spec.name}: {spec.feature} in {list(cfg.intervals)} */\n"
                      f"static int dec_{n}(double x) {{ return {_decider_expr(cfg.intervals)}; }}\n"
                      f"static double near_{n}(double x) {{\n{_nearest_body(cfg)}}}\n")
-    # -- _decide per mode ------------------------------------------------------------------
+    return "".join(funcs)
+
+
+def _decide_cases(rules: dict) -> str:
+    """The body of td_decide: per mode, its rules in order."""
     cases = []
     for m in Mode:
         body = []
@@ -192,6 +204,16 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
             body.append("".join(lines))
         cases.append(f"    case {_MODE_C[m]}:\n" + "".join(body) + "        break;\n")
     decide = "".join(cases)
+    return decide
+
+
+def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, str]:
+    """The (C source, header) text for ``config`` (threshold back end)."""
+    guard = _cname(name).upper() + "_H"
+    rules, walk_cuts = _rules(config)
+    params = _params(config.events)
+    funcs = _deciders(config)
+    decide = _decide_cases(rules)
     # -- the adaptation's walking-side cuts -------------------------------------------------
     cuts = "".join(
         f"    if (s->n_hist[{_SCALED.index(f)}] >= 10) {{  /* {f} */\n"
@@ -200,7 +222,7 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
         f"        scale = c > scale ? c : scale;\n    }}\n" for f, cut in walk_cuts.items())
     header = _HEADER.replace("@GUARD@", guard).replace("@SOURCE@", str(config.source))
     source = (_SOURCE.replace("@NAME@", name).replace("@SOURCE@", str(config.source))
-              .replace("@PARAMS@", params).replace("@DECIDERS@", "".join(funcs))
+              .replace("@PARAMS@", params).replace("@DECIDERS@", funcs)
               .replace("@DECIDE@", decide).replace("@CUTS@", cuts))
     return source, header
 

@@ -112,52 +112,8 @@ def read_csv(path: str | os.PathLike, subject: str | None = None) -> Recording:
         raise RecordingError(f"{p}: cannot open: {err.strerror}") from err
     with fh:
         reader = _numbered_rows(fh)
-        try:
-            header_line, header = next(reader)
-        except StopIteration:
-            raise RecordingError(f"{p}: line 1: empty file, expected header {','.join(COLUMNS)}[,mode]") from None
-        header = [h.strip() for h in header]
-        missing = [c for c in COLUMNS if c not in header]
-        if missing:
-            raise RecordingError(
-                f"{p}: line {header_line}: header lacks column {missing[0]!r}; need {','.join(COLUMNS)}[,mode]"
-            )
-        cols = [header.index(c) for c in COLUMNS]
-        mcol = header.index(MODE_COLUMN) if MODE_COLUMN in header else None
-        width = len(header)
-        data: list[list[float]] = [[] for _ in COLUMNS]
-        modes: list[int] = []
-        labels = {m.label: int(m) for m in Mode}
-        prev_t = -math.inf
-        for lineno, row in reader:
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) < width:
-                raise RecordingError(f"{p}: line {lineno}: {len(row)} fields, header has {width}")
-            for k, (ci, name) in enumerate(zip(cols, COLUMNS)):
-                cell = row[ci].strip()
-                try:
-                    v = float(cell)
-                except ValueError:
-                    raise RecordingError(
-                        f"{p}: line {lineno}, column {ci + 1} ({name}): {cell!r} is not a number"
-                    ) from None
-                if not math.isfinite(v):
-                    raise RecordingError(f"{p}: line {lineno}, column {ci + 1} ({name}): {cell!r} is not finite")
-                data[k].append(v)
-            t = data[0][-1]
-            if not t > prev_t:
-                raise RecordingError(
-                    f"{p}: line {lineno}, column {cols[0] + 1} (time_s): {t} does not increase (previous {prev_t})"
-                )
-            prev_t = t
-            if mcol is not None:
-                label = row[mcol].strip().lower()
-                if label not in labels:
-                    raise RecordingError(
-                        f"{p}: line {lineno}, column {mcol + 1} (mode): {row[mcol]!r}; allowed: {' '.join(labels)}"
-                    )
-                modes.append(labels[label])
+        cols, mcol, width = _read_header(p, reader)
+        data, modes = _read_samples(p, reader, cols, mcol, width)
     if not data[0]:
         raise RecordingError(f"{p}: no data rows after the header")
     arrays = [np.asarray(d, dtype=float) for d in data]
@@ -167,6 +123,75 @@ def read_csv(path: str | os.PathLike, subject: str | None = None) -> Recording:
         name=p.stem,
         subject=subject if subject is not None else p.stem,
     )
+
+
+def _read_header(p: Path, reader) -> tuple[list[int], int | None, int]:
+    """(field index of each of ``COLUMNS``, of the mode column or None, number of fields)."""
+    try:
+        header_line, header = next(reader)
+    except StopIteration:
+        raise RecordingError(f"{p}: line 1: empty file, expected header {','.join(COLUMNS)}[,mode]") from None
+    header = [h.strip() for h in header]
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise RecordingError(
+            f"{p}: line {header_line}: header lacks column {missing[0]!r}; need {','.join(COLUMNS)}[,mode]"
+        )
+    cols = [header.index(c) for c in COLUMNS]
+    mcol = header.index(MODE_COLUMN) if MODE_COLUMN in header else None
+    return cols, mcol, len(header)
+
+
+def _read_samples(
+    p: Path, reader, cols: list[int], mcol: int | None, width: int
+) -> tuple[list[list[float]], list[int]]:
+    """The values of ``COLUMNS`` (one list per column) and the mode labels of
+    the data rows; blank rows are skipped, time must strictly increase."""
+    data: list[list[float]] = [[] for _ in COLUMNS]
+    modes: list[int] = []
+    labels = {m.label: int(m) for m in Mode}
+    prev_t = -math.inf
+    for lineno, row in reader:
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) < width:
+            raise RecordingError(f"{p}: line {lineno}: {len(row)} fields, header has {width}")
+        for k, v in enumerate(_parse_numbers(p, lineno, row, cols)):
+            data[k].append(v)
+        t = data[0][-1]
+        if not t > prev_t:
+            raise RecordingError(
+                f"{p}: line {lineno}, column {cols[0] + 1} (time_s): {t} does not increase (previous {prev_t})"
+            )
+        prev_t = t
+        if mcol is not None:
+            modes.append(_parse_mode(p, lineno, row, mcol, labels))
+    return data, modes
+
+
+def _parse_numbers(p: Path, lineno: int, row: list[str], cols: list[int]) -> list[float]:
+    """The finite numbers in fields ``cols`` of one row, in ``COLUMNS`` order."""
+    values = []
+    for ci, name in zip(cols, COLUMNS):
+        cell = row[ci].strip()
+        try:
+            v = float(cell)
+        except ValueError:
+            raise RecordingError(f"{p}: line {lineno}, column {ci + 1} ({name}): {cell!r} is not a number") from None
+        if not math.isfinite(v):
+            raise RecordingError(f"{p}: line {lineno}, column {ci + 1} ({name}): {cell!r} is not finite")
+        values.append(v)
+    return values
+
+
+def _parse_mode(p: Path, lineno: int, row: list[str], mcol: int, labels: dict[str, int]) -> int:
+    """The ``Mode`` value of one row's mode field (case-insensitive label)."""
+    label = row[mcol].strip().lower()
+    if label not in labels:
+        raise RecordingError(
+            f"{p}: line {lineno}, column {mcol + 1} (mode): {row[mcol]!r}; allowed: {' '.join(labels)}"
+        )
+    return labels[label]
 
 
 def _numbered_rows(fh) -> Iterator[tuple[int, list[str]]]:

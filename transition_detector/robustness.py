@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Mapping, Sequence
 
@@ -421,6 +422,132 @@ def _add(acc: dict, d: dict | None) -> None:
         acc[k] = acc.get(k, 0) + int(v)
 
 
+class _Ticker:
+    """Counts finished replays and reports each to ``progress``."""
+
+    def __init__(self, progress: Progress, total: int):
+        self.progress = progress
+        self.total = total
+        self.done = 0
+
+    def __call__(self, item: str) -> None:
+        self.done += 1
+        _tick(self.progress, self.done, self.total, item)
+
+
+@dataclass
+class _FaultTally:
+    """What the faulted replays of one data set and fault kind add up to."""
+
+    scores: list = field(default_factory=list)
+    clean_scores: list = field(default_factory=list)
+    added: list = field(default_factory=list)
+    lost: list = field(default_factory=list)
+    latencies: list = field(default_factory=list)
+    clears: list = field(default_factory=list)
+    scenarios: list = field(default_factory=list)
+    already_active: int = 0
+    reports: dict = field(default_factory=dict)
+    counts: dict = field(default_factory=dict)
+    rejected: dict = field(default_factory=dict)
+    reporting: bool = True
+    instances: int = 0
+
+
+def _clean_replays(ds: str, recs: Sequence[Recording], make_detector, window, tick: _Ticker) -> list[tuple]:
+    """(run, score) of each recording replayed without faults."""
+    clean = []
+    for rec in recs:
+        run = _watch(rec, make_detector())
+        clean.append((run, score(rec, run.transitions, run.mode, window)))
+        tick(f"{ds} clean {rec.name}")
+    return clean
+
+
+def _tally_faulted_replay(tally: _FaultTally, rec: Recording, bad: Recording, run: _Run, clean_replay, window,
+                          match_tolerance_s: float) -> None:
+    """Add one faulted replay ``run`` of ``bad`` (``rec`` with faults injected)
+    to ``tally``, compared with ``clean_replay``, the clean ``(run, score)`` of ``rec``."""
+    crun, csc = clean_replay
+    tally.reporting = tally.reporting and run.reporting
+    tally.scores.append(score(bad, run.transitions, run.mode, window))
+    tally.clean_scores.append(csc)
+    ex, lo = _match(crun.transitions, run.transitions, match_tolerance_s)
+    tally.added += [_tr(bad, t) for t in ex]
+    tally.lost += [_tr(rec, t) for t in lo]
+    _add(tally.reports, _activations(run.log))
+    _add(tally.counts, run.fault_counts)
+    _add(tally.rejected, run.rejected)
+    new = bad.meta["faults"][len(rec.meta.get("faults", [])):]
+    _tally_report_latencies(tally, run, bad, new)
+    tally.scenarios += [_scenario(rec, e) for e in new]
+
+
+def _tally_report_latencies(tally: _FaultTally, run: _Run, bad: Recording, new: list[dict]) -> None:
+    """Count the instances of the ``new`` fault entries and, when the detector
+    reports faults, each instance's report latency and clearing time."""
+    spans = [(e, s, en) for e in new for s, en in F.fault_instances(e)]
+    tally.instances += len(spans)
+    if not run.reporting:
+        return
+    for k, (e, s, en) in enumerate(spans):
+        bound = spans[k + 1][1] if k + 1 < len(spans) else math.inf
+        la, cl, pre = _latency(run.log, bad.t_s, expected_fault_name(e), s, en, bound)
+        tally.latencies.append(_num(la))
+        tally.already_active += bool(pre)
+        if cl is not None:
+            tally.clears.append(cl)
+
+
+def _scenario(rec: Recording, e: dict) -> dict:
+    """One injected ``meta["faults"]`` entry as listed in a row's ``scenarios``."""
+    return {"recording": rec.name, "kind": e["kind"], "leg": e["leg"],
+            "t_start_s": round(e["t_start_s"], 4), "t_end_s": round(e["t_end_s"], 4),
+            "instances": len(F.fault_instances(e)),
+            **({"value_n": round(e["parameters"]["value_n"], 2)} if "value_n" in e["parameters"] else {})}
+
+
+def _fault_row(ds: str, kind: str, n_recordings: int, tally: _FaultTally, clean_reports: dict) -> dict:
+    """The :func:`fault_table` row of one data set and fault kind."""
+    sc, cs = _score_row(merge_scores(tally.scores)), _score_row(merge_scores(tally.clean_scores))
+    lat, clears, reporting = tally.latencies, tally.clears, tally.reporting
+    got = [x for x in lat if x is not None]
+    return {
+        "dataset": ds,
+        "kind": kind,
+        "recordings": n_recordings,
+        "instances": tally.instances,
+        "labelled": sc["labelled"],
+        "detected_clean": cs["detected"],
+        "detected": sc["detected"],
+        "accuracy_clean_pct": cs["accuracy_pct"],
+        "accuracy_pct": sc["accuracy_pct"],
+        "false_clean": cs["false"],
+        "false": sc["false"],
+        "false_added": sc["false"] - cs["false"],
+        "false_by_transition": sc["false_by_transition"],
+        "added": len(tally.added),
+        "lost": len(tally.lost),
+        "added_transitions": tally.added,
+        "lost_transitions": tally.lost,
+        "steady_accuracy_clean_pct": cs["steady_accuracy_pct"],
+        "steady_accuracy_pct": sc["steady_accuracy_pct"],
+        "reporting": reporting,
+        "reported": len(got) if reporting else None,
+        "latencies_s": lat if reporting else None,
+        "latency_median_s": _num(statistics.median(got)) if reporting and got else None,
+        "latency_max_s": _num(max(got)) if reporting and got else None,
+        "already_active": tally.already_active if reporting else None,
+        "cleared": len(clears) if reporting else None,
+        "clear_median_s": _num(statistics.median(clears)) if reporting and clears else None,
+        "fault_reports": tally.reports if reporting else None,
+        "clean_fault_reports": clean_reports if reporting else None,
+        "fault_counts": tally.counts if reporting else None,
+        "rejected": tally.rejected,
+        "scenarios": tally.scenarios,
+    }
+
+
 def fault_table(
     recordings,
     make_detector: Callable[[], object],
@@ -459,96 +586,21 @@ def fault_table(
     for k in kinds:
         if k not in F.SCENARIOS:
             raise ValueError(f"kinds: {k!r}; allowed: {', '.join(F.SCENARIOS)}")
-    total = (len(kinds) + 1) * sum(len(v) for v in data.values())
-    done = 0
+    tick = _Ticker(progress, (len(kinds) + 1) * sum(len(v) for v in data.values()))
     rows = []
     for di, (ds, recs) in enumerate(data.items()):
-        clean = []
-        for ri, rec in enumerate(recs):
-            run = _watch(rec, make_detector())
-            clean.append((run, score(rec, run.transitions, run.mode, window)))
-            done += 1
-            _tick(progress, done, total, f"{ds} clean {rec.name}")
+        clean = _clean_replays(ds, recs, make_detector, window, tick)
         clean_reports: dict[str, int] = {}
         for run, _ in clean:
             _add(clean_reports, _activations(run.log))
         for kind in kinds:
-            scores, cscores = [], []
-            added, lost, lat, clears, scen = [], [], [], [], []
-            pre_active = 0
-            reports: dict[str, int] = {}
-            counts: dict[str, int] = {}
-            rejected: dict[str, int] = {}
-            reporting = True
-            instances = 0
+            tally = _FaultTally()
             for ri, rec in enumerate(recs):
-                crun, csc = clean[ri]
                 bad = F.inject(rec, kind, seed=_subseed(seed, di, ri))
                 run = _watch(bad, make_detector())
-                reporting = reporting and run.reporting
-                scores.append(score(bad, run.transitions, run.mode, window))
-                cscores.append(csc)
-                ex, lo = _match(crun.transitions, run.transitions, match_tolerance_s)
-                added += [_tr(bad, t) for t in ex]
-                lost += [_tr(rec, t) for t in lo]
-                _add(reports, _activations(run.log))
-                _add(counts, run.fault_counts)
-                _add(rejected, run.rejected)
-                new = bad.meta["faults"][len(rec.meta.get("faults", [])):]
-                spans = [(e, s, en) for e in new for s, en in F.fault_instances(e)]
-                instances += len(spans)
-                for k, (e, s, en) in enumerate(spans):
-                    if run.reporting:
-                        bound = spans[k + 1][1] if k + 1 < len(spans) else math.inf
-                        la, cl, pre = _latency(run.log, bad.t_s, expected_fault_name(e), s, en, bound)
-                        lat.append(_num(la))
-                        pre_active += bool(pre)
-                        if cl is not None:
-                            clears.append(cl)
-                for e in new:
-                    scen.append({"recording": rec.name, "kind": e["kind"], "leg": e["leg"],
-                                 "t_start_s": round(e["t_start_s"], 4), "t_end_s": round(e["t_end_s"], 4),
-                                 "instances": len(F.fault_instances(e)),
-                                 **({"value_n": round(e["parameters"]["value_n"], 2)}
-                                    if "value_n" in e["parameters"] else {})})
-                done += 1
-                _tick(progress, done, total, f"{ds} {kind} {rec.name}")
-            sc, cs = _score_row(merge_scores(scores)), _score_row(merge_scores(cscores))
-            got = [x for x in lat if x is not None]
-            rows.append({
-                "dataset": ds,
-                "kind": kind,
-                "recordings": len(recs),
-                "instances": instances,
-                "labelled": sc["labelled"],
-                "detected_clean": cs["detected"],
-                "detected": sc["detected"],
-                "accuracy_clean_pct": cs["accuracy_pct"],
-                "accuracy_pct": sc["accuracy_pct"],
-                "false_clean": cs["false"],
-                "false": sc["false"],
-                "false_added": sc["false"] - cs["false"],
-                "false_by_transition": sc["false_by_transition"],
-                "added": len(added),
-                "lost": len(lost),
-                "added_transitions": added,
-                "lost_transitions": lost,
-                "steady_accuracy_clean_pct": cs["steady_accuracy_pct"],
-                "steady_accuracy_pct": sc["steady_accuracy_pct"],
-                "reporting": reporting,
-                "reported": len(got) if reporting else None,
-                "latencies_s": lat if reporting else None,
-                "latency_median_s": _num(statistics.median(got)) if reporting and got else None,
-                "latency_max_s": _num(max(got)) if reporting and got else None,
-                "already_active": pre_active if reporting else None,
-                "cleared": len(clears) if reporting else None,
-                "clear_median_s": _num(statistics.median(clears)) if reporting and clears else None,
-                "fault_reports": reports if reporting else None,
-                "clean_fault_reports": clean_reports if reporting else None,
-                "fault_counts": counts if reporting else None,
-                "rejected": rejected,
-                "scenarios": scen,
-            })
+                _tally_faulted_replay(tally, rec, bad, run, clean[ri], window, match_tolerance_s)
+                tick(f"{ds} {kind} {rec.name}")
+            rows.append(_fault_row(ds, kind, len(recs), tally, clean_reports))
     return rows
 
 
@@ -598,6 +650,66 @@ def _default_detector():
     return lambda: Detector(cfg)
 
 
+def _camargo_paths(camargo_paths: Iterable[str | Path] | None) -> list[Path]:
+    """The given trial paths, or (None) every trial in :data:`CAMARGO_DIR`, none if absent."""
+    if camargo_paths is None:
+        camargo_paths = sorted((CAMARGO_DIR / "ik").glob("*.mat")) if (CAMARGO_DIR / "ik").is_dir() else []
+    return [Path(p) for p in camargo_paths]
+
+
+def _timed(fn, *args, **kwargs):
+    """(``fn(*args, **kwargs)``, the seconds it took)."""
+    t0 = time.perf_counter()
+    return fn(*args, **kwargs), time.perf_counter() - t0
+
+
+def _load_datasets(camargo_paths: Sequence[Path], synthetic_n: int, seed: int) -> dict[str, list[Recording]]:
+    """The ``camargo`` and ``synthetic`` data sets (each only if non-empty)."""
+    from .camargo import read_camargo
+    from .sources import synthetic_population
+
+    if isinstance(synthetic_n, bool) or not isinstance(synthetic_n, int) or synthetic_n < 0:
+        raise ValueError(f"synthetic_n: expected an integer >= 0, got {synthetic_n!r}")
+    data: dict[str, list[Recording]] = {}
+    if camargo_paths:
+        data["camargo"] = [read_camargo(p) for p in camargo_paths]
+    if synthetic_n:
+        data["synthetic"] = list(synthetic_population(synthetic_n, seed))
+    if not data:
+        raise ValueError("run_robustness: no recordings (no Camargo trials found and synthetic_n = 0)")
+    return data
+
+
+def _dataset_summary(data: Mapping[str, Sequence[Recording]]) -> dict[str, dict]:
+    """Per data set: recording names, total duration, samples and labelled transitions."""
+    return {ds: {"recordings": [r.name for r in recs], "duration_s": round(sum(r.duration_s for r in recs), 3),
+                 "samples": int(sum(len(r) for r in recs)),
+                 "labelled_transitions": int(sum(len(r.changes()) for r in recs))}
+            for ds, recs in data.items()}
+
+
+def _intro(config_source, window: tuple[float, float], seed: int, sets: Mapping[str, dict]) -> str:
+    """The paragraph that opens both markdown reports."""
+    return (f"Detector config: `{config_source}`; window -{window[0]:g} s / +{window[1]:g} s; seed {seed}.  "
+            + "; ".join(f"{ds}: {len(v['recordings'])} recordings, {v['duration_s'] / 60:.1f} min, "
+                        f"{v['labelled_transitions']} labelled transitions" for ds, v in sets.items()) + ".")
+
+
+def _write_reports(out: Path, intro: str, ctable: str, ftable: str, curve: Sequence[dict]) -> dict[str, str]:
+    """Write ``timing_curve.md``, ``timing_curve.png`` and ``faults.md``; their paths."""
+    return {
+        "timing_curve_md": str(atomic_write(out / "timing_curve.md",
+                                            "# Contact timing error\n\n" + intro + "\n\n"
+                                            "Every foot-contact edge moved by the shift (+ = contact seen later), "
+                                            "plus per-edge Gaussian jitter; `faults.shift_contacts`.\n\n"
+                                            + ctable + "\n")),
+        "timing_curve_png": str(plot_curve(curve, out / "timing_curve.png")),
+        "faults_md": str(atomic_write(out / "faults.md", "# Sensor faults\n\n" + intro + "\n\n"
+                                      "Scenarios: `faults.inject` (30-70 % stuck/zero insole, +40 deg spikes "
+                                      "every 2 s, 30-80 ms dropouts every 3 s).\n\n" + ftable + "\n")),
+    }
+
+
 def run_robustness(
     camargo_paths: Iterable[str | Path] | None = None,
     synthetic_n: int = 10,
@@ -623,56 +735,21 @@ def run_robustness(
     data as a dict (``datasets``, ``timing_curve``, ``faults``, ``seconds``,
     ``files``, ``timing_table``, ``fault_table``).
     """
-    from .camargo import read_camargo
-    from .sources import synthetic_population
-
     t_all = time.perf_counter()
     make = make_detector or _default_detector()
-    if camargo_paths is None:
-        camargo_paths = sorted((CAMARGO_DIR / "ik").glob("*.mat")) if (CAMARGO_DIR / "ik").is_dir() else []
-    camargo_paths = [Path(p) for p in camargo_paths]
-    if isinstance(synthetic_n, bool) or not isinstance(synthetic_n, int) or synthetic_n < 0:
-        raise ValueError(f"synthetic_n: expected an integer >= 0, got {synthetic_n!r}")
-    data: dict[str, list[Recording]] = {}
-    t0 = time.perf_counter()
-    if camargo_paths:
-        data["camargo"] = [read_camargo(p) for p in camargo_paths]
-    if synthetic_n:
-        data["synthetic"] = list(synthetic_population(synthetic_n, seed))
-    if not data:
-        raise ValueError("run_robustness: no recordings (no Camargo trials found and synthetic_n = 0)")
-    t_load = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    curve = timing_error_curve(data, make, shifts_s=shifts_s, jitter_s=jitter_s, window=window, seed=seed,
-                               progress=progress, jitter_only_s=jitter_only_s)
-    t_curve = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    frows = fault_table(data, make, kinds=kinds, seed=seed, window=window, progress=progress)
-    t_faults = time.perf_counter() - t0
+    data, t_load = _timed(_load_datasets, _camargo_paths(camargo_paths), synthetic_n, seed)
+    curve, t_curve = _timed(timing_error_curve, data, make, shifts_s=shifts_s, jitter_s=jitter_s, window=window,
+                            seed=seed, progress=progress, jitter_only_s=jitter_only_s)
+    frows, t_faults = _timed(fault_table, data, make, kinds=kinds, seed=seed, window=window, progress=progress)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     probe = make()
     config_source = getattr(getattr(probe, "config", None), "source", None)
-    sets = {ds: {"recordings": [r.name for r in recs], "duration_s": round(sum(r.duration_s for r in recs), 3),
-                 "samples": int(sum(len(r) for r in recs)),
-                 "labelled_transitions": int(sum(len(r.changes()) for r in recs))}
-            for ds, recs in data.items()}
-    intro = (f"Detector config: `{config_source}`; window -{window[0]:g} s / +{window[1]:g} s; seed {seed}.  "
-             + "; ".join(f"{ds}: {len(v['recordings'])} recordings, {v['duration_s'] / 60:.1f} min, "
-                         f"{v['labelled_transitions']} labelled transitions" for ds, v in sets.items()) + ".")
+    sets = _dataset_summary(data)
+    intro = _intro(config_source, window, seed, sets)
     ctable = curve_table(curve)
     ftable = fault_markdown(frows)
-    files = {
-        "timing_curve_md": str(atomic_write(out / "timing_curve.md",
-                                            "# Contact timing error\n\n" + intro + "\n\n"
-                                            "Every foot-contact edge moved by the shift (+ = contact seen later), "
-                                            "plus per-edge Gaussian jitter; `faults.shift_contacts`.\n\n"
-                                            + ctable + "\n")),
-        "timing_curve_png": str(plot_curve(curve, out / "timing_curve.png")),
-        "faults_md": str(atomic_write(out / "faults.md", "# Sensor faults\n\n" + intro + "\n\n"
-                                      "Scenarios: `faults.inject` (30-70 % stuck/zero insole, +40 deg spikes "
-                                      "every 2 s, 30-80 ms dropouts every 3 s).\n\n" + ftable + "\n")),
-    }
+    files = _write_reports(out, intro, ctable, ftable, curve)
     seconds = {"load": round(t_load, 2), "timing_curve": round(t_curve, 2), "faults": round(t_faults, 2)}
     files["json"] = str(out / "robustness.json")
     seconds["total"] = round(time.perf_counter() - t_all, 2)
