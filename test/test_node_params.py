@@ -97,3 +97,26 @@ def test_params_files_as_ros_passes_them(tmp_path):
         # the log line of configure names what came from ROS (and the back end the file chose)
         line = next(x for x in out.splitlines() if "configured:" in x)
         assert ("back end model" in line and "sit_boundary_deg" in line) == (want != 35.0), line
+
+
+@pytest.mark.parametrize("given", [False, 0, 0.0])
+def test_a_detector_flag_is_a_bool_and_takes_0_or_1(given):
+    """Core flags are declared bool: false, 0 and 0.0 (an older params file) all switch one_step_rule off."""
+    from rclpy.parameter import Parameter
+
+    from transition_detector.nodes.detector_node import DetectorNode
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = None
+    try:
+        node = DetectorNode(context=ctx, parameter_overrides=[Parameter("autostart", value=False),
+                                                              Parameter("one_step_rule", value=given)])
+        assert node.trigger_configure().name == "SUCCESS", node.config_error
+        assert node.get_parameter("one_step_rule").value is False
+        assert node.det.config.events.one_step_rule == 0.0
+        assert node.get_parameter("posture_mode").value is True  # the file's value, read back as bool
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=ctx)

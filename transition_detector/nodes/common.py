@@ -123,9 +123,9 @@ def _is_enum(choices) -> bool:
 
 def _converted(value: Any, like: Any) -> Any:
     """``value`` converted to the type of ``like`` where that loses nothing, else ``None``:
-    int -> float, a list of ints -> a list of floats, 0/1 -> a flag."""
+    int -> float, a list of ints -> a list of floats, 0/1 (or 0.0/1.0) -> a flag."""
     if isinstance(like, bool):
-        return bool(value) if type(value) is int and value in (0, 1) else None
+        return bool(value) if type(value) in (int, float) and value in (0, 1) else None
     if isinstance(like, float):
         return float(value) if type(value) is int else None
     if isinstance(like, (list, tuple, array.array)) and len(like) and all(type(x) is float for x in like):

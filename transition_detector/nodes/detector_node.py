@@ -92,7 +92,7 @@ import msg_bridge as mb
 import msg_bridge.conversions as conv
 from msg_bridge.contract import ICF_TOPIC, MODE_ID_TOPIC
 from msg_bridge.qos import DEBUG
-from transition_detector.config import PARAMETERS, load_config
+from transition_detector.config import FLAGS, PARAMETERS, load_config
 from transition_detector.detector import Detector
 from transition_detector.modes import TRANSITIONS, Mode
 from transition_detector.pairing import HISTORY, LOAD_MAX_AGE_S, load_at, stamp_s
@@ -105,6 +105,11 @@ _PENDING_MAX = 1000    # joint samples waiting for their loads, at most
 _PACE = 60             # stamps may advance this much faster than the wall clock (replays up to 50x)
 _JUMP_SLACK_S = 1.0    # ... plus this much
 _HOLD_MAX = 20_000     # samples of a new time base held aside, at most
+
+
+def _ros_value(key: str, value: float) -> bool | float:
+    """A core parameter as the node declares it: a flag as bool, the rest as double."""
+    return bool(value) if key in FLAGS else float(value)
 
 
 class DetectorNode(LifecycleNode):
@@ -178,8 +183,8 @@ class DetectorNode(LifecycleNode):
                                         "sample stale (counted, skipped) [s]", 0.001, 10.0)
         self.load_wait_s = P.declare("load_wait_s", 0.01, "wait at most this much later data for a sample's "
                                      "loads [s]", 0.0, 1.0)
-        for k, spec in PARAMETERS.items():
-            P.declare(k, float(spec.default), f"{spec.description} [{spec.unit}]", spec.lo, spec.hi)
+        for k, spec in PARAMETERS.items():  # flags as bool (true/false; 0/1 taken), the rest as double
+            P.declare(k, _ros_value(k, spec.default), f"{spec.description} [{spec.unit}]", spec.lo, spec.hi)
         P.check()
 
     # -- lifecycle -------------------------------------------------------------
@@ -219,7 +224,7 @@ class DetectorNode(LifecycleNode):
         ev = cfg.events
         self._publishing_effective = True  # every core parameter reads back the value in force
         try:
-            self.set_parameters([Parameter(k, value=float(getattr(ev, k))) for k in PARAMETERS
+            self.set_parameters([Parameter(k, value=_ros_value(k, getattr(ev, k))) for k in PARAMETERS
                                  if k not in self.explicit and hasattr(ev, k)])
         finally:
             self._publishing_effective = False
