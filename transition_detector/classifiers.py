@@ -8,6 +8,8 @@ says "the mode changes here".
 
 from __future__ import annotations
 
+import enum
+
 import io
 import math
 from functools import lru_cache
@@ -17,9 +19,17 @@ from typing import Callable
 from .config import ClassifierConfig
 from .errors import ConfigError
 
-__all__ = ["BACKENDS", "threshold_decider", "model_decider", "make_decider", "load_model"]
+__all__ = ["Backend", "BACKENDS", "threshold_decider", "model_decider", "make_decider", "load_model"]
 
-BACKENDS = ("threshold", "model")
+class Backend(str, enum.Enum):
+    """How a classifier decides: the deployed thresholds, or the trained scikit-learn model (the same decisions)."""
+
+    THRESHOLD = "threshold"
+    MODEL = "model"
+
+
+#: The back end names, for command-line choices.
+BACKENDS = tuple(b.value for b in Backend)
 
 Decider = Callable[[float], bool]
 

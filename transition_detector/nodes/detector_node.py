@@ -92,6 +92,7 @@ import msg_bridge as mb
 import msg_bridge.conversions as conv
 from msg_bridge.contract import ICF_TOPIC, MODE_ID_TOPIC
 from msg_bridge.qos import DEBUG
+from transition_detector.classifiers import Backend
 from transition_detector.config import FLAGS, PARAMETERS, load_config
 from transition_detector.detector import Detector
 from transition_detector.modes import TRANSITIONS, Mode
@@ -163,7 +164,8 @@ class DetectorNode(LifecycleNode):
         P = Params(self)
         self.thresholds_file = P.declare("thresholds_file", "", "thresholds YAML; empty = the packaged "
                                          "config/thresholds.yaml")
-        self.backend = P.declare("backend", "threshold", "classifier back end", choices=("threshold", "model"))
+        backend = P.declare("backend", "threshold", "classifier back end", choices=Backend)
+        self.backend = backend.value if isinstance(backend, Backend) else backend  # a bad one is in P.errors
         self.autostart = P.declare("autostart", True, "configure and activate at start-up")
         self.executor_kind = P.declare("executor", "waitset", "the loop: waitset (the sensor topics taken raw from "
                                        "one rcl wait set, the rest through an executor; falls back to events), "
