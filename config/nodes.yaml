@@ -1,6 +1,8 @@
 # Defaults of every node parameter (a ROS 2 params file: `--ros-args --params-file config/nodes.yaml`).
 # Written by `python -m transition_detector.nodes.params_file config/nodes.yaml` from the nodes'
 # declarations; test_node_params.py checks that they agree.
+# Keys are node names (a node in a namespace: /<namespace>/<name>, or /** for every node), each
+# with ros__parameters under it, as `ros2 launch` and `--params-file` read them.
 
 sensor_bridge:
   ros__parameters:
@@ -59,8 +61,14 @@ transition_detector:
     backend: threshold
     # configure and activate at start-up
     autostart: true
-    # rclpy executor: single (SingleThreadedExecutor) or events (rclpy.experimental.EventsExecutor)
-    executor: events
+    # the loop: waitset (the sensor topics taken raw from one rcl wait set, the rest through an executor; falls back to events), events (rclpy.experimental.EventsExecutor) or single (SingleThreadedExecutor)
+    executor: waitset
+    # publish wire bytes built once at configure (false: build rclpy messages per publish; an A/B switch for the benchmark)
+    reuse_messages: true
+    # debug: publish a TransitionEvent on /locomotion/transition for every processed sample, stamped with it (start = goal = the current mode, empty label), to measure latency
+    debug_every_sample: false
+    # debug: publish /locomotion/icf (Vector3Stamped: ICF value, its cut, index of the transition tested) at every classifier event
+    icf_debug: false
     # read the sensor messages from their wire bytes (msg_bridge.cdr) instead of rclpy message objects (an A/B switch for the benchmark)
     raw_input: true
     # a paired foot load older than this makes the sample stale (counted, skipped) [s]
@@ -90,7 +98,7 @@ transition_detector:
     # continuous valid data needed after a gap before the mode is fresh again [s]
     resync_s: 0.3
     # 1: ICF-1 is the peak flexion above the wearer's standing thigh angle, learnt online during quiet standing (removes joint-zero/homing offsets); 0: the paper's absolute angle [flag]
-    standing_reference: 1.0
+    standing_reference: true
     # standing thigh angle assumed until the wearer has stood still once [deg]
     standing_default_deg: 5.0
     # both thighs slower than this, both feet loaded = quiet standing [deg/s]
@@ -99,12 +107,14 @@ transition_detector:
     standing_hold_s: 0.5
     # time constant of the standing-angle estimate [s]
     standing_tau_s: 2.0
-    # 1: quiet standing (as for standing_hold_s) in stair ascent or descent returns the mode to walk (beyond the paper: bounds a false or late stair mode to the next stop); 0: off [-]
-    standing_ends_stairs: 1.0
+    # 1: quiet standing (as for standing_hold_s) in stair ascent or descent returns the mode to walk (beyond the paper: bounds a false or late stair mode to the next stop); 0: off [flag]
+    standing_ends_stairs: true
     # loads down to minus this are sensor offset and read as 0; lower is rejected [N]
     load_negative_tolerance_n: 5.0
     # 1: after a transition, a gait event decides again only if its swing began after that transition (one step in the new mode: no SA->W and W->SD on the same step off the top stair); 0: off [flag]
-    one_step_rule: 1.0
+    one_step_rule: true
+    # 1: the paper's SD->W (ICF-2 at heel strike) ends stair descent; 0: stair descent ends at the first heel strike whose other thigh trails behind (level_contra_deg) or at quiet standing. The first floor step is a descent step to the thigh, and a contact seen early shrinks every descent step's ICF-2 to a floor step's: the paper's exit then fires mid-flight (docs/DESIGN.md, "Real wearers"). While an insole is dead, the paper's exit is used either way [flag]
+    descent_icf2_exit: false
     # in stair descent, a heel strike with the other thigh this far or more behind its standing angle (the trailing foot no longer on a higher step: a level step) returns to walk, whatever ICF-2 says (a late exit when the paper's SD->W missed the bottom step); -60 = off [deg]
     level_contra_deg: -5.0
     # the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level ground 14+); -60 = off [deg]
@@ -120,7 +130,7 @@ transition_detector:
     # time constant of the seated-angle estimate [s]
     seated_tau_s: 0.5
     # 1: at start and after a stale gap the mode comes from posture (both thighs past the sit boundary = sit, else walk); 0: the initial mode, kept across gaps [flag]
-    posture_mode: 1.0
+    posture_mode: true
     # a thigh faster than this between two samples is an encoder spike: the sample is dropped and counted [deg/s]
     max_thigh_rate_dps: 1500.0
     # a stamp this far past the previous one (or before it) is a clock fault: rejected and counted unless the next samples continue from it, then it is a gap [s]
@@ -153,7 +163,7 @@ recorder:
     # start a new part after this long [s]; 0 = never
     split_duration_s: 0.0
     # topics to record (of the package's own)
-    topics: [/ewalk/joint_states, /ewalk/insole/left, /ewalk/insole/right, /locomotion/mode, /locomotion/transition,
-  /ground_truth/mode, /diagnostics]
+    topics: [/ewalk/joint_states, /ewalk/insole/left, /ewalk/insole/right, /locomotion/mode, /locomotion/mode_id,
+  /locomotion/icf, /locomotion/transition, /ground_truth/mode, /diagnostics]
     # chunk compression inside the MCAP file
     compression: zstd

@@ -42,6 +42,35 @@ def test_demo_command(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.count("delay +") == 8
     assert (tmp_path / "demo.png").is_file() and (tmp_path / "demo_scores.json").is_file()
+    # it ends by saying where its outputs are and how to open them
+    tail = r.stdout[r.stdout.index(f"Outputs in {tmp_path}/:"):]
+    for path in ("bag", "demo_scores.json", "demo.png", "logs"):
+        assert str(tmp_path / path) in tail, path
+    assert f"transition-detector bag-info {tmp_path / 'bag'}" in tail
+    assert f"Foxglove: open {tmp_path / 'bag' / 'part_0000' / 'part_0000.mcap'}" in tail
+    layout = tail.split("Import from file... ")[1].split()[0]
+    assert layout.endswith("config/foxglove_layout.json") and json.loads(open(layout).read())
+
+
+def test_offline_demo_has_its_own_folder_and_files(tmp_path):
+    """``demo --offline`` writes out/demo_offline/demo_offline*: never a file of the ROS demo's out/demo."""
+    r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "demo", "--offline", "--rate", "200"],
+                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    made = sorted(p.relative_to(tmp_path).as_posix() for p in (tmp_path / "out").rglob("*"))
+    assert made == ["out/demo_offline", "out/demo_offline/demo_offline.csv", "out/demo_offline/demo_offline.png",
+                    "out/demo_offline/demo_offline_scores.json"]
+    assert "Outputs (offline: no ROS, no bag) in out/demo_offline/:" in r.stdout
+    # given the ROS demo's folder, it still leaves the ROS demo's files alone
+    ros = tmp_path / "out" / "demo"
+    ros.mkdir()
+    for name in ("demo.png", "demo_scores.json", "demo.csv"):
+        (ros / name).write_text("the ROS demo's")
+    r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "demo", "--offline", "--rate", "200",
+                        "--out", str(ros)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert all((ros / n).read_text() == "the ROS demo's" for n in ("demo.png", "demo_scores.json", "demo.csv"))
+    assert (ros / "demo_offline_scores.json").is_file()
 
 
 def test_unheld_synthetic_subjects_meet_the_accuracy_target():
@@ -86,7 +115,7 @@ def test_benchmark_quick_writes_every_field(tmp_path):
     assert d["replay"]["samples_per_s"] > 0
     assert "skipped" in d["callgrind"]
     runs = d["ros"]["runs"]
-    assert {r["executor"] for r in runs} == {"bare", "single", "events"}
+    assert {r["executor"] for r in runs} == {"bare", "bare-waitset", "single", "events", "waitset"}
     for r in runs:
         assert "error" not in r, r
         assert {"achieved_hz", "drops", "detector_cpu_pct", "processing_p99_us", "one_hop_ms",

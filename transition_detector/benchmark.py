@@ -10,6 +10,11 @@ the same run.  Sections (each a key of the JSON):
 * ``callgrind``    - instructions per step under valgrind's callgrind
   (difference of two run lengths, so start-up cancels), per back end;
 * ``replay``       - samples per second through ``update()``, no file parsing;
+* ``export_c``     - the detector exported to C (:mod:`transition_detector.export_c`): ns per step of the
+  C batch loop, of ``Detector.update`` on the same samples, and of C called per sample through ctypes;
+* ``scaling``      - cost against sample rate (200 Hz - 2 kHz: one step, replay), against recording length
+  (streamed replay and streamed ``evaluate``, 10 min - 10 h, each in a fresh process: time and peak RSS;
+  the whole-recording replay beside it), and ``evaluate`` on one process against every core;
 * ``ros``          - a separate publisher process at 1, 2 and 5 kHz into the
   detector node, latency to a third process, drops, CPU, per executor.
 
@@ -20,6 +25,7 @@ cost is measured (``timer_floor_ns``) and shown, not subtracted.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import shutil
@@ -38,7 +44,10 @@ from .modes import TRANSITIONS
 __all__ = ["run_benchmark", "FIELDS"]
 
 #: top-level JSON fields (a test checks them)
-FIELDS = ("machine", "command", "quick", "timer_floor_ns", "classifiers", "step", "callgrind", "replay", "ros")
+FIELDS = ("machine", "command", "quick", "timer_floor_ns", "classifiers", "step", "callgrind", "replay", "export_c",
+          "scaling", "ros")
+#: the course of the scaling runs (39 s, six labelled changes), repeated for longer streams
+SCALING_COURSE = "stand:2,sit:4,walk:6,stairs_up:8,walk:6,ramp_up:6,ramp_down:6,walk_fast:6,stairs_down:8,walk:4"
 
 
 def _stats_ns(x: np.ndarray) -> dict:
@@ -228,6 +237,163 @@ def _callgrind_total(path: Path) -> int:
     raise RuntimeError(f"{path}: no totals line")
 
 
+def bench_export_c(n: int) -> dict:
+    """:func:`transition_detector.export_c.bench`: the C detector's ns per step beside Python's, same samples."""
+    if not shutil.which("gcc"):
+        return {"skipped": "gcc not installed"}
+    from .export_c import bench
+
+    return bench(n)
+
+
+def _block(rate_hz: float):
+    """The scaling course at ``rate_hz``: (duration of one block in s, rows with labels, the recording)."""
+    from .synth import Subject, simulate
+
+    rec = simulate(SCALING_COURSE, Subject(name="scaling", rate_hz=rate_hz), seed=0)
+    rows = list(zip(rec.t_s.tolist(), rec.thigh_left_deg.tolist(), rec.thigh_right_deg.tolist(),
+                    rec.load_left_n.tolist(), rec.load_right_n.tolist(), [int(m) for m in rec.mode]))
+    return float(rec.t_s[-1] - rec.t_s[0]) + 1.0 / rate_hz, rows, rec
+
+
+def synthetic_stream(seconds: float, rate_hz: float = 1000.0, block=None):
+    """A labelled stream ``seconds`` long, made on the fly (the scaling course again and again, each time
+    later; ``block`` = :func:`_block`'s result, made here if None): constant memory whatever its length."""
+    dur, rows, _ = block or _block(rate_hz)
+    n = int(round(seconds * rate_hz))
+    k = 0
+    while n > 0:
+        off = k * dur
+        for r in rows[:n]:
+            yield (r[0] + off, r[1], r[2], r[3], r[4], r[5])
+        n -= len(rows)
+        k += 1
+
+
+def bench_by_rate(config, rates=(200.0, 500.0, 1000.0, 2000.0), steps: int = 20000, repeats: int = 3) -> list:
+    """Per rate: one step's median (ns, wall clock) and the replay of the whole course (CPU time, best of
+    ``repeats``)."""
+    pc = time.perf_counter_ns
+    out = []
+    for rate in rates:
+        dur, rows, _ = _block(rate)
+        det = Detector(config)
+        upd = det.update
+        m = min(steps, len(rows))
+        times = np.empty(m)
+        for i, r in enumerate(rows[:m]):
+            t0 = pc()
+            upd(r[0], r[1], r[2], r[3], r[4])
+            times[i] = pc() - t0
+        best = math.inf
+        for _ in range(repeats):  # CPU time of this process: another process holding the core does not count
+            det.reset()
+            t0 = time.process_time()
+            for r in rows:
+                upd(r[0], r[1], r[2], r[3], r[4])
+            best = min(best, time.process_time() - t0)
+        out.append({"rate_hz": rate, "samples": len(rows), "recording_s": dur,
+                    "step_median_ns": float(np.median(times)),
+                    "replay_cpu_s": best, "replay_ns_per_sample": best / len(rows) * 1e9,
+                    "replay_cpu_s_per_recording_hour": best / dur * 3600.0})
+    return out
+
+
+def _peak_rss_mb() -> float:
+    """This process's peak resident set (``VmHWM``; ``ru_maxrss`` would include the parent's, inherited
+    through fork and exec), MB."""
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _stream_child(kind: str, seconds: float) -> dict:
+    """In a fresh process: replay (``replay``), replay and score (``evaluate``) a synthetic stream, or replay
+    and score it as one materialised recording (``materialised``); time and peak RSS."""
+    from .evaluation import evaluate_stream, replay, replay_stream, score
+    from .recording import Recording
+
+    config = load_config()
+    det = Detector(config)
+    block = _block(1000.0)
+    rss0 = _peak_rss_mb()
+    t0, c0 = time.perf_counter(), time.process_time()
+    res: dict = {"kind": kind, "recording_s": seconds}
+    if kind == "replay":
+        n = trs = 0
+        for _, tr, _ in replay_stream(synthetic_stream(seconds, block=block), det):
+            n += 1
+            trs += tr is not None
+        res.update(samples=n, transitions=trs)
+    elif kind == "evaluate":
+        sc, n = evaluate_stream(synthetic_stream(seconds, block=block), det)
+        res.update(samples=n, labelled=sum(t.labelled for t in sc.per.values()),
+                   detected=sum(t.detected for t in sc.per.values()), false=sc.total_false)
+    else:
+        cols = list(zip(*synthetic_stream(seconds, block=block)))
+        rec = Recording(np.asarray(cols[0]), *(np.asarray(c) for c in cols[1:5]),
+                        mode=np.asarray(cols[5], dtype=np.int8), name="materialised")
+        del cols
+        rep = replay(rec, det)
+        sc = score(rec, rep.transitions, rep.mode)
+        res.update(samples=len(rec), labelled=sum(t.labelled for t in sc.per.values()),
+                   detected=sum(t.detected for t in sc.per.values()), false=sc.total_false)
+    res.update(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0, rss_at_start_mb=rss0,
+               peak_rss_mb=_peak_rss_mb())
+    res["ns_per_sample"] = res["wall_s"] / max(res["samples"], 1) * 1e9
+    res["cpu_ns_per_sample"] = res["cpu_s"] / max(res["samples"], 1) * 1e9
+    return res
+
+
+def bench_by_length(lengths_s, materialised_s, progress=print) -> list:
+    """Each (kind, length) in a fresh process (``python -m transition_detector.benchmark stream KIND S``)."""
+    out = []
+    runs = [(k, s) for s in lengths_s for k in ("replay", "evaluate")] + [("materialised", s) for s in materialised_s]
+    for kind, secs in runs:
+        progress(f"  {kind} of a {secs / 60:g} min stream ...")
+        p = subprocess.run([sys.executable, "-m", "transition_detector.benchmark", "stream", kind, str(secs)],
+                           capture_output=True, text=True, timeout=3600)
+        if p.returncode != 0:
+            out.append({"kind": kind, "recording_s": secs, "error": p.stderr[-300:]})
+            continue
+        out.append(json.loads(p.stdout))
+    return out
+
+
+def bench_evaluate_jobs(subjects: int) -> dict:
+    """``evaluate --synthetic N`` on one process and on every core: wall time, identical results."""
+    from .pipeline import evaluate, evaluation_items
+
+    items, n, src = evaluation_items([], synthetic=subjects, seed=1000)
+    res = {"subjects": subjects, "cores": os.cpu_count(), "load_average_before": os.getloadavg()[0]}
+    dicts = {}
+    for jobs in (1, os.cpu_count() or 1):
+        t0 = time.perf_counter()
+        run = evaluate(items, n, src, jobs=jobs)
+        res[f"jobs_{jobs}_s"] = time.perf_counter() - t0
+        dicts[jobs] = run.to_dict()
+    res["identical"] = len({json.dumps(d, sort_keys=True) for d in dicts.values()}) == 1
+    res["speedup"] = res["jobs_1_s"] / res[f"jobs_{os.cpu_count() or 1}_s"]
+    return res
+
+
+def bench_scaling(config, quick: bool, progress=print) -> dict:
+    progress("scaling: cost against sample rate ...")
+    out = {"by_rate": bench_by_rate(config, steps=5000 if quick else 20000, repeats=1 if quick else 3)}
+    progress("scaling: cost against recording length ...")
+    lengths = (30.0, 120.0) if quick else (600.0, 3600.0, 36000.0)
+    out["by_length"] = bench_by_length(lengths, (120.0,) if quick else (600.0, 3600.0), progress)
+    progress("scaling: evaluate on one process and on every core ...")
+    out["evaluate_jobs"] = bench_evaluate_jobs(4 if quick else 12)
+    return out
+
+
 def run_benchmark(quick: bool = False, progress=print) -> dict:
     """Every figure without ROS; the ``ros`` section is the ROS side's
     (``transition_detector.nodes.bench_ros.bench_ros``), which the command line adds."""
@@ -250,6 +416,9 @@ def run_benchmark(quick: bool = False, progress=print) -> dict:
     else:
         progress("callgrind (a few minutes) ...")
         res["callgrind"] = bench_callgrind(t, cols)
+    progress("C export: ns per step beside Python's ...")
+    res["export_c"] = bench_export_c(20000 if quick else 200000)
+    res["scaling"] = bench_scaling(config, quick, progress)
     return res
 
 
@@ -261,3 +430,9 @@ def write_json(res: dict, path: str) -> None:
     from .evaluation import write_json_atomic
 
     write_json_atomic(res, path)
+
+
+if __name__ == "__main__":  # the scaling runs' child: python -m transition_detector.benchmark stream KIND SECONDS
+    if sys.argv[1:2] != ["stream"] or len(sys.argv) != 4:
+        sys.exit("usage: python -m transition_detector.benchmark stream replay|evaluate|materialised SECONDS")
+    print(json.dumps(_stream_child(sys.argv[2], float(sys.argv[3]))))

@@ -1,9 +1,10 @@
-"""``transition-detector`` command line: demo, simulate, train, evaluate, crossval, robustness, benchmark.
+"""``transition-detector`` command line: demo, simulate, train, evaluate, crossval, robustness, benchmark,
+bag-info, echo.
 
 Dispatch only: parse the arguments, call the pipeline (:mod:`transition_detector.pipeline`,
 :func:`transition_detector.robustness.run_robustness`, :mod:`transition_detector.benchmark`), print what
 :mod:`transition_detector.reporting` makes of its result, and turn errors into exit codes.  The ROS side
-(``nodes.demo``, ``nodes.bench_ros``) is imported only by the commands that need ROS.
+(``nodes.demo``, ``nodes.bench_ros``, ``nodes.echo``) is imported only by the commands that need ROS.
 """
 
 from __future__ import annotations
@@ -14,9 +15,13 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from .classifiers import BACKENDS
 from .errors import TransitionDetectorError
 
 __all__ = ["main"]
+
+#: the demo's default output folders: through ROS (``make demo`` clears it first) and ``--offline``
+DEMO_OUT, OFFLINE_OUT = "out/demo", "out/demo_offline"
 
 
 def _seed(text: str) -> int:
@@ -43,7 +48,7 @@ def _finite(text: str) -> float:
 
 def _add_config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", help="thresholds YAML (default: the packaged config/thresholds.yaml)")
-    p.add_argument("--backend", choices=("threshold", "model"), default="threshold",
+    p.add_argument("--backend", choices=BACKENDS, default="threshold",
                    help="classifier back end (default: threshold)")
 
 
@@ -55,8 +60,20 @@ def _add_demo(sub) -> None:
     d.add_argument("--rate", type=_finite, default=None,
                    help="sample rate in Hz (default 200 through ROS, 1000 offline)")
     d.add_argument("--seed", type=_seed, default=7)
-    d.add_argument("--out", default="out/demo", help="folder for the recording, plot and JSON (default out/demo)")
+    d.add_argument("--out", default=None, help=f"folder for the recording, plot and JSON (default {DEMO_OUT}; "
+                   f"--offline: {OFFLINE_OUT}, its files named demo_offline*, so neither overwrites the other)")
     _add_config_args(d)
+
+
+def _add_inspect(sub) -> None:
+    b = sub.add_parser("bag-info", help="what a bag holds: topics, types, counts, rates, duration, stamp gaps")
+    b.add_argument("bag", help="rosbag2 folder, the recorder's folder of parts, or one .mcap file")
+    e = sub.add_parser("echo", help="print a live topic, one line per message, in the package's units "
+                       "(loopback DDS, ROS_DOMAIN_ID as set or 57)")
+    e.add_argument("topic", help="e.g. /ewalk/joint_states, /ewalk/insole/left, /locomotion/mode, "
+                   "/locomotion/transition, /diagnostics")
+    e.add_argument("--count", type=int, metavar="N", help="stop after N messages (exit 1 if --timeout ends first)")
+    e.add_argument("--timeout", type=_finite, metavar="S", help="stop after S seconds (exit 1 if nothing arrived)")
 
 
 def _add_simulate(sub) -> None:
@@ -107,6 +124,8 @@ def _add_evaluate(sub) -> None:
     e.add_argument("--compare-backends", action="store_true",
                    help="also run the other back end and check every event is identical")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
+    e.add_argument("--jobs", type=int, default=0, metavar="N",
+                   help="worker processes for several recordings (default 0 = every core; 1 = this process)")
     _add_config_args(e)
 
 
@@ -155,6 +174,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_crossval(sub)
     _add_robustness(sub)
     _add_benchmark(sub)
+    _add_inspect(sub)
     x = sub.add_parser("export-c", add_help=False,
                        help="write the detector as one C99 source and header (export-c --help for its options)")
     x.add_argument("rest", nargs=argparse.REMAINDER)
@@ -171,7 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return {"demo": _demo, "simulate": _simulate, "train": _train, "evaluate": _evaluate,
                 "benchmark": _benchmark, "robustness": _robustness, "crossval": _crossval,
-                "export-c": _export_c}[args.cmd](args)
+                "export-c": _export_c, "bag-info": _bag_info, "echo": _echo}[args.cmd](args)
     except TransitionDetectorError as err:
         print(f"transition-detector {args.cmd}: error: {err}", file=sys.stderr)
         return 2
@@ -219,6 +239,10 @@ def _benchmark(args) -> int:
         from .nodes.bench_ros import ros_section  # the ROS side, only when asked for
 
         res["ros"] = ros_section(args.quick, progress=progress)
+        if not args.quick:  # stamp -> transition on every sample at 1 and 2 kHz, beside the machine's floor
+            from .nodes.bench_latency import run as latency_runs
+
+            res["latency"] = latency_runs(progress=progress)
     print(benchmark_table(res))
     if args.json:
         write_json(res, args.json)
@@ -289,7 +313,7 @@ def _demo(args) -> int:
             raise TransitionDetectorError(f"--speed: {args.speed}; allowed 0.05..50")
         from .nodes.demo import run  # the ROS side, only for the ROS demo
 
-        return run(args.course or DEMO_COURSE, args.rate or 200.0, args.seed, Path(args.out), args.backend,
+        return run(args.course or DEMO_COURSE, args.rate or 200.0, args.seed, Path(args.out or DEMO_OUT), args.backend,
                    args.config, speed=args.speed)
     return _offline_demo(args)
 
@@ -302,7 +326,7 @@ def _offline_demo(args) -> int:
     from .reporting import demo_detection_line, score_table
 
     rate = args.rate or 1000.0
-    out = Path(args.out)
+    out = Path(args.out or OFFLINE_OUT)
     demo = offline_demo(args.course, rate, args.seed, args.backend, args.config, on_start=lambda rec: print(
         f"simulated eWalk: {rec.duration_s:.1f} s at {rate:g} Hz, {len(rec.changes())} labelled transitions; "
         f"detector back end {args.backend}"))
@@ -311,12 +335,33 @@ def _offline_demo(args) -> int:
     for tr in rep.transitions:
         print(demo_detection_line(tr, changes))
     print(score_table(demo.score))
-    write_csv(rec, out / "demo.csv")
-    write_json_atomic(demo.score.to_dict(), out / "demo_scores.json")
-    plot_replay(rec, rep, out / "demo.png", title="demo course, simulated eWalk",
+    csv, scores, png = (out / f"demo_offline{x}" for x in (".csv", "_scores.json", ".png"))
+    write_csv(rec, csv)
+    write_json_atomic(demo.score.to_dict(), scores)
+    plot_replay(rec, rep, png, title="demo course, simulated eWalk (offline)",
                 sit_boundary_deg=demo.sit_boundary_deg)
-    print(f"recording {out / 'demo.csv'}, scores {out / 'demo_scores.json'}, plot {out / 'demo.png'}")
+    print(f"Outputs (offline: no ROS, no bag) in {out}/:\n  recording  {csv}   (transition-detector evaluate {csv})"
+          f"\n  scores     {scores}\n  plot       {png}")
     return 0
+
+
+def _bag_info(args) -> int:
+    from .baginfo import bag_info, format_bag_info
+
+    info = bag_info(args.bag)
+    print(format_bag_info(info))
+    if info.problems:
+        print(f"transition-detector bag-info: error: {args.bag} is damaged: {info.problems[0]}"
+              + (f" (and {len(info.problems) - 1} more, listed above)" if len(info.problems) > 1 else ""),
+              file=sys.stderr)
+        return 2
+    return 0
+
+
+def _echo(args) -> int:
+    from .nodes.echo import run  # the ROS side, only for this command
+
+    return run(args.topic, count=args.count, timeout_s=args.timeout)
 
 
 def _train(args) -> int:
@@ -349,7 +394,8 @@ def _evaluate(args) -> int:
                                         rom_range=args.rom_range, warmup=args.warmup)
     plots = ReplayPlots(args.plot) if args.plot else None
     run = evaluate(items, n, source, backend=args.backend, config=args.config, overrides=_overrides(args.set),
-                   window=args.window, compare_backends=args.compare_backends, plotter=plots, quiet=args.quiet)
+                   window=args.window, compare_backends=args.compare_backends, plotter=plots, quiet=args.quiet,
+                   jobs=args.jobs)
     return print_evaluation(run, args.json, plots.paths if plots else [])
 
 

@@ -14,19 +14,21 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
 from ._atomic import atomic_write
 from .detector import Detector
-from .modes import TRANSITIONS, Transition
+from .modes import TRANSITIONS, Mode, Transition
 from .pairing import stamp_s
-from .recording import Recording
+from .recording import LabelChange, Recording
 
-__all__ = ["Replay", "replay", "Score", "score", "merge_scores", "DEFAULT_WINDOW", "write_json_atomic"]
+__all__ = ["Replay", "replay", "Score", "score", "merge_scores", "DEFAULT_WINDOW", "write_json_atomic",
+           "StreamScore", "evaluate_stream", "replay_stream"]
 
 #: Default tolerance (s before, s after) around a labelled change.
 DEFAULT_WINDOW = (1.0, 1.5)
@@ -240,6 +242,130 @@ def merge_scores(scores: Iterable[Score]) -> Score:
         out.missed += s.missed
         out.false_list += s.false_list
     return out
+
+
+class StreamScore:
+    """:func:`score` computed on the fly, in memory bounded by the tolerance window: feed every sample with
+    :meth:`add` (its stamp, its label, the detected mode after it, the transition it caused or None), then
+    :meth:`finish` gives the same :class:`Score` as :func:`score` on the whole recording (steady-state time
+    summed in sample order instead of numpy's pairwise order: equal to rounding).
+
+    A labelled change is matched once the stream is ``after`` past it; a detection is final once the stream is
+    ``before + after`` past it; a sample's steady-state share once the stream is ``before`` past it."""
+
+    def __init__(self, window: tuple[float, float] = DEFAULT_WINDOW, name: str = "stream") -> None:
+        self.before, self.after = float(window[0]), float(window[1])
+        if self.before < 0 or self.after < 0:
+            raise ValueError(f"window: before and after must be >= 0 s, got {window}")
+        self.name = name
+        self.out = Score((self.before, self.after), {t.name: TransitionScore() for t in TRANSITIONS}, recordings=1)
+        self.labels: deque = deque()      # labelled changes not yet matched
+        self.dets: deque = deque()        # [transition, used] not yet final, in time order
+        self.samples: deque = deque()     # [t, correct, in_window] whose steady-state share is not final
+        self.prev_label = None
+        self.last_change = -math.inf
+        self.t_first = self.t_last = None
+        self.labelled = True
+
+    def add(self, t: float, label, mode: int, detection: Transition | None) -> None:
+        """One sample: stamp ``t`` (s), ground-truth ``label`` (a mode or None), detected ``mode``, ``detection``."""
+        if self.t_first is None:
+            self.t_first = t
+        self.t_last = t
+        if label is None:
+            self.labelled = False
+        elif self.prev_label is not None and label != self.prev_label:
+            self._change(LabelChange(t, Mode(self.prev_label), Mode(label)))
+        self.prev_label = label
+        if detection is not None:
+            self.dets.append([detection, False])
+        samples = self.samples
+        if samples:
+            samples[-1][0] = t - samples[-1][0]  # the previous sample's dt, as score() takes it
+        samples.append([t, label is not None and mode == label, t <= self.last_change + self.after, t])
+        while self.labels and self.labels[0].t_s + self.after < t:
+            self._match(self.labels.popleft())
+        while self.dets and self.dets[0][0].t_s + self.before + self.after < t:
+            self._final(*self.dets.popleft())
+        while len(samples) > 1 and samples[0][3] < t - self.before:
+            self._steady(samples.popleft())
+
+    def _change(self, c: LabelChange) -> None:
+        self.out.per.setdefault(c.name, TransitionScore()).labelled += 1
+        self.labels.append(c)
+        self.last_change = c.t_s
+        lo = c.t_s - self.before
+        for smp in reversed(self.samples):
+            if smp[3] < lo:
+                break
+            smp[2] = True
+
+    def _match(self, c: LabelChange) -> None:
+        for d in self.dets:
+            tr = d[0]
+            if d[1] or tr.source != c.source or tr.target != c.target:
+                continue
+            if c.t_s - self.before <= tr.t_s <= c.t_s + self.after:
+                d[1] = True
+                self.out.per[c.name].detected += 1
+                self.out.per[c.name].delays_s.append(tr.t_s - c.t_s)
+                return
+            if tr.t_s > c.t_s + self.after:
+                break
+        self.out.missed.append({"recording": self.name, "transition": c.name, "t_s": round(c.t_s, 4)})
+
+    def _final(self, d: Transition, used: bool) -> None:
+        if not used:
+            self.out.per.setdefault(d.name, TransitionScore()).false += 1
+            self.out.false_list.append({"recording": self.name, "transition": d.name, "t_s": round(d.t_s, 4),
+                                        "leg": d.leg, "feature": d.feature, "value": round(d.value, 3)})
+
+    def _steady(self, smp: list) -> None:
+        dt, correct, in_window, _ = smp
+        if not in_window:
+            self.out.steady_s += dt
+            self.out.steady_samples += 1
+            self.out.steady_correct += int(correct)
+
+    def finish(self) -> Score:
+        """The score of everything added (call once, at the end of the stream)."""
+        while self.labels:
+            self._match(self.labels.popleft())
+        while self.dets:
+            self._final(*self.dets.popleft())
+        if self.samples:
+            self.samples[-1][0] = 0.0  # the last sample lasts 0 s, as in score()
+        while self.samples:
+            self._steady(self.samples.popleft())
+        out = self.out
+        out.duration_s = (self.t_last - self.t_first) if self.t_first is not None else 0.0
+        if not self.labelled:
+            out.steady_samples = out.steady_correct = 0
+        return out
+
+
+def replay_stream(rows: Iterable[Sequence[float]], detector: Detector) -> Iterator[tuple]:
+    """Run ``detector`` (reset first) over ``rows`` (``t_s, thigh_left, thigh_right, load_left, load_right``
+    and anything after, ignored), one at a time, nothing kept: yields ``(row, transition or None, mode)``."""
+    detector.reset()
+    update = detector.update
+    for row in rows:
+        tr = update(row[0], row[1], row[2], row[3], row[4])
+        yield row, tr, detector.mode
+
+
+def evaluate_stream(rows: Iterable[Sequence], detector: Detector, window: tuple[float, float] = DEFAULT_WINDOW,
+                    name: str = "stream") -> tuple[Score, int]:
+    """Replay and score a stream of ``(t_s, thigh_left, thigh_right, load_left, load_right, label)`` samples in
+    bounded memory (``label`` a mode or None); returns the :class:`Score` (as :func:`score` would give for the
+    whole recording) and the number of samples."""
+    sc = StreamScore(window, name)
+    add = sc.add
+    n = 0
+    for row, tr, mode in replay_stream(rows, detector):
+        add(row[0], row[5], int(mode), tr)
+        n += 1
+    return sc.finish(), n
 
 
 def write_json_atomic(data: dict, path: str | os.PathLike, make_parents: bool = True) -> Path:

@@ -208,10 +208,32 @@ class EvaluationRun:
         return out
 
 
+def _synthetic_loaders(n: int, seed: int, rate: float | None, rom, warmup: int) -> list:
+    """:func:`~transition_detector.sources.synthetic_population`'s subjects as zero-argument loaders (each
+    simulates its subject when called, in whichever process calls it): the same recordings, made lazily."""
+    from functools import partial
+
+    import numpy as np
+
+    from .synth import ROM_RANGE, population, random_course, simulate
+
+    out = []
+    for i, subj in enumerate(population(n, seed, rate_hz=rate, rom_range=rom or ROM_RANGE)):
+        rng = np.random.default_rng([seed, i, 1])
+        c = random_course(rng, repeats=2)
+        if warmup:
+            c = [("stand", 2.0), ("walk", float(warmup)), ("stand", 1.0)] + list(c)
+        out.append(partial(simulate, c, subj, seed=int(rng.integers(0, 2**31)), name=f"{subj.name}"))
+    return out
+
+
 def evaluation_items(inputs: Sequence[str], synthetic: int | None = None, seed: int = 1000,
-                     rate: float | None = None, rom_range=None, warmup: int = 0) -> tuple[Iterable, int, str]:
-    """``(recordings, how many, a description)``: ``synthetic`` fresh subjects, else the ``inputs``."""
-    from .sources import expand_inputs, load_input, synthetic_population
+                     rate: float | None = None, rom_range=None, warmup: int = 0) -> tuple[list, int, str]:
+    """``(loaders, how many, a description)``: ``synthetic`` fresh subjects, else the ``inputs``; each item is
+    a zero-argument callable returning its recording (made or read when :func:`evaluate` calls it)."""
+    from functools import partial
+
+    from .sources import expand_inputs, load_input
 
     if synthetic:
         rom = tuple(rom_range) if rom_range else None
@@ -219,14 +241,14 @@ def evaluation_items(inputs: Sequence[str], synthetic: int | None = None, seed: 
             raise TransitionDetectorError(f"--rom-range: {rom[0]:g} {rom[1]:g}; need 0.1 <= LO <= HI <= 2")
         if not 0 <= warmup <= 10000:
             raise TransitionDetectorError(f"--warmup: {warmup}; allowed 0..10000 steps")
-        items = synthetic_population(synthetic, seed, rate_hz=rate, rom_range=rom, warmup_steps=warmup)
+        items = _synthetic_loaders(synthetic, seed, rate, rom, warmup)
         source = (f"{synthetic} synthetic subjects, seed {seed}" + (f", ROM scale {rom[0]:g}-{rom[1]:g}" if rom else "")
                   + (f", {warmup} warm-up steps" if warmup else ""))
         return items, synthetic, source
     if inputs:
         paths = expand_inputs(inputs)
         source = ", ".join(str(p) for p in paths[:4]) + (" ..." if len(paths) > 4 else "")
-        return (load_input(p) for p in paths), len(paths), source
+        return [partial(load_input, p) for p in paths], len(paths), source
     raise TransitionDetectorError("evaluate: give recordings or --synthetic N")
 
 
@@ -256,14 +278,88 @@ def _same_events(rep, rep2) -> bool:
         (rep.mode == rep2.mode).all())
 
 
+@dataclass
+class _Evaluated:
+    """One recording's results (what a worker process sends back)."""
+
+    name: str
+    score: object
+    entry: dict
+    live_score: object | None = None
+    live_same: bool = True
+    backends_same: bool | None = None
+
+
+def _evaluate_one(item, det, other, window, plotter=None, n: int = 1) -> _Evaluated:
+    """Replay one recording (``item``: a Recording or a loader returning one) and score it."""
+    from .evaluation import replay, score
+
+    rec = item() if callable(item) else item
+    rep = replay(rec, det, keep_events=plotter is not None and plotter.wants_more())
+    res = _Evaluated(rec.name, score(rec, rep.transitions, rep.mode, window=window), _recording_entry(rec, rep))
+    if rec.meta.get("live_recorded"):
+        res.live_score, res.live_same = _live(rec, rep, res.entry, window)
+    if other is not None:
+        res.backends_same = _same_events(rep, replay(rec, other))
+    if plotter is not None:
+        plotter(rec, rep, n, det.config.events.sit_boundary_deg)
+    return res
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(config, backend: str, overrides: dict, compare_backends: bool, window) -> None:
+    from .detector import Detector
+
+    _WORKER["det"] = Detector.from_yaml(config, backend=backend, **overrides)
+    _WORKER["other"] = Detector.from_yaml(config, backend="model" if backend == "threshold" else "threshold",
+                                          **overrides) if compare_backends else None
+    _WORKER["window"] = window
+
+
+def _worker_run(item) -> _Evaluated:
+    return _evaluate_one(item, _WORKER["det"], _WORKER["other"], _WORKER["window"])
+
+
+def _results(items, n: int, jobs: int | None, det, other, window, plotter, args: tuple):
+    """Each recording's :class:`_Evaluated`, in input order: in this process, or on ``jobs`` worker processes
+    (None or 0 = every core) when there are several recordings and nothing to draw."""
+    import os
+
+    jobs = jobs or os.cpu_count() or 1
+    if jobs < 1:
+        raise TransitionDetectorError(f"--jobs: {jobs}; need >= 1 (0 = every core)")
+    if jobs == 1 or n < 2 or plotter is not None:
+        for item in items:
+            yield _evaluate_one(item, det, other, window, plotter, n)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    import sys
+
+    # fork is the cheapest start, but not from a process where the middleware's threads run (ROS loaded)
+    methods = mp.get_all_start_methods()
+    ctx = mp.get_context("fork" if "fork" in methods and "rclpy" not in sys.modules else
+                         "forkserver" if "forkserver" in methods else "spawn")
+    with ProcessPoolExecutor(max_workers=min(jobs, n), mp_context=ctx, initializer=_worker_init,
+                             initargs=args) as pool:
+        yield from pool.map(_worker_run, items)
+
+
 def evaluate(items: Iterable, n: int, source: str, backend: str = "threshold", config: str | None = None,
              overrides: dict | None = None, window: tuple[float, float] | None = None,
-             compare_backends: bool = False, plotter=None, quiet: bool = True) -> EvaluationRun:
+             compare_backends: bool = False, plotter=None, quiet: bool = True,
+             jobs: int | None = None) -> EvaluationRun:
     """Replay each recording through the detector and score it (see :mod:`transition_detector.evaluation`).
 
-    ``plotter`` (:class:`transition_detector.plotting.ReplayPlots` or alike) is called with each replay."""
+    ``items`` are recordings or zero-argument loaders of them (:func:`evaluation_items`).  ``jobs`` worker
+    processes share the recordings (None or 0: every core; the results are the same as with 1, in the same
+    order); with a ``plotter`` (:class:`transition_detector.plotting.ReplayPlots` or alike, called with each
+    replay) everything runs in this process."""
     from .detector import Detector
-    from .evaluation import DEFAULT_WINDOW, merge_scores, replay, score
+    from .evaluation import DEFAULT_WINDOW, merge_scores
     from .sources import Progress
 
     window = tuple(window) if window else DEFAULT_WINDOW
@@ -278,23 +374,19 @@ def evaluate(items: Iterable, n: int, source: str, backend: str = "threshold", c
     run = EvaluationRun(source, backend, det.config.source, None, [], compared=0 if other is not None else None)
     prog = Progress(n, "evaluate", enabled=not quiet and n > 1)
     scores, live_scores = [], []
-    for k, rec in enumerate(items):
-        rep = replay(rec, det, keep_events=plotter is not None and plotter.wants_more())
-        scores.append(score(rec, rep.transitions, rep.mode, window=window))
-        entry = _recording_entry(rec, rep)
-        if rec.meta.get("live_recorded"):
-            live_score, same = _live(rec, rep, entry, window)
-            live_scores.append(live_score)
-            if not same:
-                run.live_mismatches.append(rec.name)
-        if other is not None:
+    args = (config, backend, overrides, compare_backends, window)
+    for k, res in enumerate(_results(items, n, jobs, det, other, window, plotter, args)):
+        scores.append(res.score)
+        if res.live_score is not None:
+            live_scores.append(res.live_score)
+            if not res.live_same:
+                run.live_mismatches.append(res.name)
+        if res.backends_same is not None:
             run.compared += 1
-            if not _same_events(rep, replay(rec, other)):
-                run.backend_mismatches.append(rec.name)
-        run.per_recording.append(entry)
-        if plotter is not None:
-            plotter(rec, rep, n, det.config.events.sit_boundary_deg)
-        prog(k + 1, n, rec.name)
+            if not res.backends_same:
+                run.backend_mismatches.append(res.name)
+        run.per_recording.append(res.entry)
+        prog(k + 1, n, res.name)
     if not scores:
         raise TransitionDetectorError("evaluate: no recordings")
     run.total = merge_scores(scores)

@@ -293,4 +293,68 @@ def _bench_ros_lines(ros: dict) -> list[str]:
 
 def benchmark_table(res: dict) -> str:
     """Every figure of ``transition-detector benchmark`` as plain text."""
-    return "\n".join(_bench_core_lines(res) + _bench_callgrind_lines(res["callgrind"]) + _bench_ros_lines(res["ros"]))
+    lines = _bench_core_lines(res) + _bench_scaling_lines(res) + _bench_callgrind_lines(res["callgrind"])
+    lines += _bench_ros_lines(res["ros"]) + _bench_latency_lines(res.get("latency"))
+    return "\n".join(lines)
+
+
+def _bench_scaling_lines(res: dict) -> list[str]:
+    """The ``export_c`` and ``scaling`` sections as plain text."""
+    L = []
+    c = res.get("export_c", {})
+    if "skipped" in c:
+        L.append(f"C export: skipped ({c['skipped']})")
+    elif c:
+        L += ["", f"detector step, C export vs Python, same {c['n']} samples (ns per step): C batch loop "
+                  f"{c['c_ns_per_step']:.0f}, Python Detector.update {c['python_ns_per_step']:.0f} "
+                  f"({c['python_ns_per_step'] / c['c_ns_per_step']:.0f}x), C per sample via ctypes "
+                  f"{c['c_via_ctypes_ns_per_step']:.0f}"]
+    sc = res.get("scaling")
+    if not sc:
+        return L
+    L += ["", "cost against sample rate (the scaling course, 39 s):",
+          "  rate Hz  samples  step median ns  replay CPU ns/sample  replay CPU s per recorded hour"]
+    for r in sc["by_rate"]:
+        L.append(f"  {r['rate_hz']:7.0f} {r['samples']:8d} {r['step_median_ns']:15.0f} "
+                 f"{r['replay_ns_per_sample']:21.0f} {r['replay_cpu_s_per_recording_hour']:31.1f}")
+    L += ["", "cost against recording length (1 kHz, each run in a fresh process):",
+          "  kind           length      samples   wall s  CPU s  CPU ns/sample  peak RSS MB (before the run)"]
+    for r in sc["by_length"]:
+        if "error" in r:
+            L.append(f"  {r['kind']:<13} {r['recording_s'] / 60:7.0f} min  error: {r['error']}")
+            continue
+        L.append(f"  {r['kind']:<13} {r['recording_s'] / 60:7.1f} min {r['samples']:11d} {r['wall_s']:8.1f} "
+                 f"{r['cpu_s']:6.1f} {r['cpu_ns_per_sample']:14.0f}  {r['peak_rss_mb']:7.1f} "
+                 f"({r['rss_at_start_mb']:.1f})")
+    j = sc["evaluate_jobs"]
+    many = j[f"jobs_{j['cores']}_s"]
+    L.append(f"evaluate --synthetic {j['subjects']} (load average {j['load_average_before']:.1f}): "
+             f"--jobs 1 {j['jobs_1_s']:.1f} s, --jobs {j['cores']} "
+             f"{many:.1f} s ({j['speedup']:.2f}x), identical results: "
+             f"{'yes' if j['identical'] else 'NO'}")
+    return L
+
+
+def _bench_latency_lines(lat: dict | None) -> list[str]:
+    """The detector node's stamp -> transition latency on every sample, beside the floor (nodes.bench_latency)."""
+    if not lat or not lat.get("latency"):
+        return []
+    nan = float("nan")
+    out = ["", "latency, sample stamp -> /locomotion/transition received by another process (detector publishing "
+           "on every sample; bridge and recorder running):",
+           f"  {'rate':>6} {'samples':>8} {'p50 ms':>7} {'p99 ms':>7} {'>2 ms %':>8} | {'one hop p99':>11} | "
+           f"{'floor p99 ms':>12} {'floor >2 ms %':>13}"]
+    for r in lat["latency"]:
+        la, fl, hop = r.get("latency", {}), r.get("floor", {}), r.get("one_hop", {})
+        if not la.get("n"):
+            out.append(f"  {r.get('rate_hz', nan):6.0f}  no samples received")
+            continue
+        out.append(f"  {r['rate_hz']:6.0f} {la['n']:8d} {la['p50_ms']:7.3f} {la['p99_ms']:7.3f} "
+                   f"{la['over_2ms_pct']:8.3f} | {hop.get('p99_ms', nan):11.3f} | {fl.get('p99_ms', nan):12.3f} "
+                   f"{fl.get('over_2ms_pct', nan):13.3f}")
+    st = lat.get("step") or {}
+    for k, v in st.items():
+        if isinstance(v, dict) and "transition_step_median_us" in v:
+            out.append(f"  node step emitting a transition, {k}: median {v['transition_step_median_us']:.1f} µs; "
+                       f"without: {v['plain_step_median_us']:.1f} µs")
+    return out
