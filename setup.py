@@ -9,7 +9,8 @@ package_name = "transition_detector"
 setup(
     name=package_name,
     version="0.1.0",
-    packages=[package_name, f"{package_name}.nodes", f"{package_name}.drivers", "msg_bridge"],
+    packages=[package_name, f"{package_name}.nodes", f"{package_name}.rostools", f"{package_name}.drivers",
+              "msg_bridge"],
     package_data={package_name: ["py.typed"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),

@@ -1,5 +1,5 @@
 # Defaults of every node parameter (a ROS 2 params file: `--ros-args --params-file config/nodes.yaml`).
-# Written by `python -m transition_detector.nodes.params_file config/nodes.yaml` from the nodes'
+# Written by `python -m transition_detector.rostools.params_file config/nodes.yaml` from the nodes'
 # declarations; test_node_params.py checks that they agree.
 # Keys are node names (a node in a namespace: /<namespace>/<name>, or /** for every node), each
 # with ros__parameters under it, as `ros2 launch` and `--params-file` read them.

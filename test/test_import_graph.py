@@ -1,5 +1,5 @@
 """The layers, one way: the import graph of transition_detector and msg_bridge has no cycle, and nothing of
-the core (every module but ``nodes/`` and the command-line dispatch ``cli``) imports ``nodes/``, rclpy or a
+the core (every module but ``nodes/``, ``rostools/`` and the command-line dispatch ``cli``) imports them, rclpy or a
 ROS message package (also inside a function: an import that runs later is an arrow too)."""
 import ast
 from pathlib import Path
@@ -54,8 +54,12 @@ def _graph():
     return modules, {m: _imports(m, p, modules) for m, p in modules.items()}
 
 
+#: the ROS side: the nodes, and the tools that start and watch them
+ROS_SIDE = ("transition_detector.nodes", "transition_detector.rostools")
+
+
 def _is_core(m: str) -> bool:
-    return m.startswith("transition_detector") and not m.startswith("transition_detector.nodes") and m != DISPATCH
+    return m.startswith("transition_detector") and not m.startswith(ROS_SIDE) and m != DISPATCH
 
 
 def test_the_core_imports_no_ros_and_no_node():
@@ -64,9 +68,9 @@ def test_the_core_imports_no_ros_and_no_node():
     for m, imps in graph.items():
         for t, top in imps:
             ros = t.split(".")[0] in ROS or t in ROS_SIDE_OF_MSG_BRIDGE
-            if _is_core(m) and (ros or t.startswith("transition_detector.nodes")):
+            if _is_core(m) and (ros or t.startswith(ROS_SIDE)):
                 bad.append(f"{m} -> {t}")
-            if m == DISPATCH and top and (ros or t.startswith("transition_detector.nodes")):
+            if m == DISPATCH and top and (ros or t.startswith(ROS_SIDE)):
                 bad.append(f"{m} -> {t} at module level (import it in the command that needs it)")
     assert not bad, "\n".join(bad)
 

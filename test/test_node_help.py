@@ -68,7 +68,7 @@ def wire():
 
 def _declared(where: Path) -> dict[str, dict]:
     """The parameters each node really declares, built here (not a copy kept in the test)."""
-    from transition_detector.nodes.params_file import declared, nodes
+    from transition_detector.rostools.params_file import declared, nodes
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx)

@@ -10,7 +10,7 @@ NODES = Path(__file__).resolve().parents[1] / "config" / "nodes.yaml"
 
 
 def test_params_file_matches_the_declared_defaults(tmp_path, monkeypatch):
-    from transition_detector.nodes.params_file import declared, nodes
+    from transition_detector.rostools.params_file import declared, nodes
 
     monkeypatch.chdir(tmp_path)
     doc = yaml.safe_load(NODES.read_text())
@@ -22,14 +22,14 @@ def test_params_file_matches_the_declared_defaults(tmp_path, monkeypatch):
             for p in d:
                 assert node.describe_parameter(p).description, f"{name}.{p} has no description"
             assert doc[name]["ros__parameters"] == d, \
-                f"{name}: run python -m transition_detector.nodes.params_file config/nodes.yaml"
+                f"{name}: run python -m transition_detector.rostools.params_file config/nodes.yaml"
     finally:
         rclpy.try_shutdown(context=ctx)
 
 
 def test_config_nodes_yaml_loads_as_a_params_file(tmp_path, monkeypatch):
     """Each node built with ``--ros-args --params-file config/nodes.yaml`` starts and takes the file's values."""
-    from transition_detector.nodes.params_file import declared, nodes
+    from transition_detector.rostools.params_file import declared, nodes
 
     monkeypatch.chdir(tmp_path)
     doc = yaml.safe_load(NODES.read_text())

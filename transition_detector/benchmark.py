@@ -396,7 +396,7 @@ def bench_scaling(config, quick: bool, progress=print) -> dict:
 
 def run_benchmark(quick: bool = False, progress=print) -> dict:
     """Every figure without ROS; the ``ros`` section is the ROS side's
-    (``transition_detector.nodes.bench_ros.bench_ros``), which the command line adds."""
+    (``transition_detector.rostools.bench_ros.bench_ros``), which the command line adds."""
     config = load_config()
     res: dict = {"machine": _machine(), "command": "transition-detector benchmark" + (" --quick" if quick else ""),
                  "quick": quick}

@@ -4,7 +4,7 @@ bag-info, echo.
 Dispatch only: parse the arguments, call the pipeline (:mod:`transition_detector.pipeline`,
 :func:`transition_detector.robustness.run_robustness`, :mod:`transition_detector.benchmark`), print what
 :mod:`transition_detector.reporting` makes of its result, and turn errors into exit codes.  The ROS side
-(``nodes.demo``, ``nodes.bench_ros``, ``nodes.echo``) is imported only by the commands that need ROS.
+(``rostools.demo``, ``rostools.bench_ros``, ``rostools.echo``) is imported only by the commands that need ROS.
 """
 
 from __future__ import annotations
@@ -236,11 +236,11 @@ def _benchmark(args) -> int:
     if args.no_ros:
         res["ros"] = {"skipped": "--no-ros"}
     else:
-        from .nodes.bench_ros import ros_section  # the ROS side, only when asked for
+        from .rostools.bench_ros import ros_section  # the ROS side, only when asked for
 
         res["ros"] = ros_section(args.quick, progress=progress)
         if not args.quick:  # stamp -> transition on every sample at 1 and 2 kHz, beside the machine's floor
-            from .nodes.bench_latency import run as latency_runs
+            from .rostools.bench_latency import run as latency_runs
 
             res["latency"] = latency_runs(progress=progress)
     print(benchmark_table(res))
@@ -311,7 +311,7 @@ def _demo(args) -> int:
     if not args.offline:
         if not 0.05 <= args.speed <= 50:
             raise TransitionDetectorError(f"--speed: {args.speed}; allowed 0.05..50")
-        from .nodes.demo import run  # the ROS side, only for the ROS demo
+        from .rostools.demo import run  # the ROS side, only for the ROS demo
 
         return run(args.course or DEMO_COURSE, args.rate or 200.0, args.seed, Path(args.out or DEMO_OUT), args.backend,
                    args.config, speed=args.speed)
@@ -359,7 +359,7 @@ def _bag_info(args) -> int:
 
 
 def _echo(args) -> int:
-    from .nodes.echo import run  # the ROS side, only for this command
+    from .rostools.echo import run  # the ROS side, only for this command
 
     return run(args.topic, count=args.count, timeout_s=args.timeout)
 

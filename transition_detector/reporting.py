@@ -336,7 +336,7 @@ def _bench_scaling_lines(res: dict) -> list[str]:
 
 
 def _bench_latency_lines(lat: dict | None) -> list[str]:
-    """The detector node's stamp -> transition latency on every sample, beside the floor (nodes.bench_latency)."""
+    """The detector node's stamp -> transition latency on every sample, beside the floor (rostools.bench_latency)."""
     if not lat or not lat.get("latency"):
         return []
     nan = float("nan")

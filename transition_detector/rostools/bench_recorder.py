@@ -1,6 +1,6 @@
 """The recorder before and after, in one run: the same 1 kHz sensor stream into both.
 
-``python -m transition_detector.nodes.bench_recorder [--rate HZ] [--load N] [--course C] [--out DIR]``
+``python -m transition_detector.rostools.bench_recorder [--rate HZ] [--load N] [--course C] [--out DIR]``
 starts the simulated eWalk (``sensor_bridge``), the ``detector``, the shipped ``recorder`` (wait-set takes,
 10 000-deep sensor subscriptions) and the previous one (``--legacy-recorder``: SingleThreadedExecutor
 callbacks, ``SENSOR_IN``'s 1 000-deep subscriptions), optionally with ``N`` busy processes loading the
@@ -199,7 +199,7 @@ def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--legacy-recorder"]:
         return _legacy_main(argv[1:])
-    ap = argparse.ArgumentParser(prog="python -m transition_detector.nodes.bench_recorder")
+    ap = argparse.ArgumentParser(prog="python -m transition_detector.rostools.bench_recorder")
     ap.add_argument("--rate", type=float, default=1000.0)
     ap.add_argument("--load", type=int, default=0, help="busy processes loading the machine during the run")
     ap.add_argument("--course", default=COURSE)

@@ -126,7 +126,7 @@ def _one(env: dict, ex_name: str, rate: float, seconds: float) -> dict:
                                           or (VARIANTS[ex_name] and node.count_publishers(TRANSITION_TOPIC) < 1)):
             ex.spin_once(timeout_sec=0.05)
         time.sleep(1.0)  # imports and first calls done before the clock starts
-        pub = subprocess.Popen([sys.executable, "-m", "transition_detector.nodes.bench_ros", "publish",
+        pub = subprocess.Popen([sys.executable, "-m", "transition_detector.rostools.bench_ros", "publish",
                                 "--rate", str(rate), "--seconds", str(seconds), "--subscribers", "2"],
                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         cpu0 = wall0 = None
@@ -155,7 +155,7 @@ def _one(env: dict, ex_name: str, rate: float, seconds: float) -> dict:
 
 def _detector_cmd(ex_name: str) -> list[str]:
     if ex_name in ("bare", "bare-waitset"):  # the floors: three raw subscriptions that do nothing
-        return [sys.executable, "-m", "transition_detector.nodes.bench_ros", ex_name]
+        return [sys.executable, "-m", "transition_detector.rostools.bench_ros", ex_name]
     cmd = [sys.executable, "-m", "transition_detector.nodes.detector_node", "--ros-args"]
     for k, v in VARIANTS[ex_name].items():
         cmd += ["-p", f"{k}:={v}"]

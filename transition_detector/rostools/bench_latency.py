@@ -1,6 +1,6 @@
 """Latency of the detector node on every sample, beside the floor of this machine, and the cost of a step.
 
-``run()`` (``python -m transition_detector.nodes.bench_latency``) measures, per sample rate (1 and 2 kHz):
+``run()`` (``python -m transition_detector.rostools.bench_latency``) measures, per sample rate (1 and 2 kHz):
 
 * the **latency** of every sample: the sensor bridge (sim driver, real time) publishes the loads and joint
   state of a sample stamped with the time it is due; the detector (``debug_every_sample:=true``) publishes a
@@ -80,7 +80,7 @@ def _floor_cmd(tmp: str, ticks: int, period_ns: int) -> tuple[list[str], str]:
             f.write(_FLOOR_C)
         if subprocess.run([gcc, "-O2", "-o", exe, src], capture_output=True).returncode == 0:
             return [exe, str(ticks), str(period_ns)], "C clock_nanosleep(TIMER_ABSTIME)"
-    return [sys.executable, "-m", "transition_detector.nodes.bench_latency", "floor", str(ticks),
+    return [sys.executable, "-m", "transition_detector.rostools.bench_latency", "floor", str(ticks),
             str(period_ns)], "Python time.sleep to each deadline (no gcc)"
 
 
@@ -233,7 +233,7 @@ def step(repeats: int = 4) -> dict:
     env = loopback_env()
     rec = simulate(COURSE, Subject(name="step", rate_hz=1000.0), seed=7)
     rows = list(rec.rows())
-    sink = subprocess.Popen([sys.executable, "-m", "transition_detector.nodes.bench_latency", "sink"], env=env,
+    sink = subprocess.Popen([sys.executable, "-m", "transition_detector.rostools.bench_latency", "sink"], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)

@@ -1,6 +1,6 @@
 """Write config/nodes.yaml from the nodes' own parameter declarations.
 
-``python -m transition_detector.nodes.params_file config/nodes.yaml``; the test
+``python -m transition_detector.rostools.params_file config/nodes.yaml``; the test
 ``test_node_params.py`` fails when the file and the declarations disagree.
 """
 
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     lines = ["# Defaults of every node parameter (a ROS 2 params file: `--ros-args --params-file config/nodes.yaml`).",
-             "# Written by `python -m transition_detector.nodes.params_file config/nodes.yaml` from the nodes'",
+             "# Written by `python -m transition_detector.rostools.params_file config/nodes.yaml` from the nodes'",
              "# declarations; test_node_params.py checks that they agree.",
              "# Keys are node names (a node in a namespace: /<namespace>/<name>, or /** for every node), each",
              "# with ros__parameters under it, as `ros2 launch` and `--params-file` read them.", ""]
