@@ -533,6 +533,41 @@ _TAIL = (bytes([_DATA_END]) + (4).to_bytes(8, "little") + bytes(4)
          + bytes([_FOOTER]) + (20).to_bytes(8, "little") + bytes(20) + _MAGIC)
 
 
+def _write_message_indexes(sm, bio, msgs) -> list:
+    """A chunk's message-index records (MCAP op 0x07), one per channel; their (channel, offset) pairs."""
+    from io import BytesIO
+
+    offsets = []
+    for cid, items in msgs.items():
+        offsets.append((cid, bio.tell()))
+        rec = BytesIO()
+        sm.write_uint16(rec, cid)
+        sm.write_uint32(rec, len(items) * 16)
+        for ts, offset in items:
+            sm.write_uint64(rec, ts)
+            sm.write_uint64(rec, offset)
+        sm.write_record(bio, 0x07, rec)
+    return offsets
+
+
+def _chunk_index(sm, times, span, offsets, index_length, compression, compressed, raw):
+    """The chunk-index record body kept for the summary: times, where the chunk and its indexes are, sizes."""
+    from io import BytesIO
+
+    rec = BytesIO()
+    for v in (*times, span[0], span[1] - span[0]):
+        sm.write_uint64(rec, v)
+    sm.write_uint32(rec, len(offsets) * 10)
+    for cid, offset in offsets:
+        sm.write_uint16(rec, cid)
+        sm.write_uint64(rec, offset)
+    sm.write_uint64(rec, index_length)
+    sm.write_string(rec, compression)
+    sm.write_uint64(rec, compressed)
+    sm.write_uint64(rec, raw)
+    return rec
+
+
 def _storage_class():
     """rosbags' MCAP storage (0.11.9, pinned) with chunk CRCs and a footer after
     every chunk; ``test_bag_faults`` fails if rosbags' internals change."""
@@ -565,30 +600,9 @@ def _storage_class():
             chunk_start = self.bio.tell()
             sm.write_record(self.bio, 0x06, rec)
             chunk_end = self.bio.tell()
-            offsets = []
-            for cid, msgs in chunk.msgs.items():
-                offsets.append((cid, self.bio.tell()))
-                rec = BytesIO()
-                sm.write_uint16(rec, cid)
-                sm.write_uint32(rec, len(msgs) * 16)
-                for ts, offset in msgs:
-                    sm.write_uint64(rec, ts)
-                    sm.write_uint64(rec, offset)
-                sm.write_record(self.bio, 0x07, rec)
-            rec = BytesIO()
-            sm.write_uint64(rec, start)
-            sm.write_uint64(rec, end)
-            sm.write_uint64(rec, chunk_start)
-            sm.write_uint64(rec, chunk_end - chunk_start)
-            sm.write_uint32(rec, len(offsets) * 10)
-            for cid, offset in offsets:
-                sm.write_uint16(rec, cid)
-                sm.write_uint64(rec, offset)
-            sm.write_uint64(rec, self.bio.tell() - chunk_end)
-            sm.write_string(rec, self.compression)
-            sm.write_uint64(rec, len(compressed))
-            sm.write_uint64(rec, len(raw))
-            self.chunks.append(rec)
+            offsets = _write_message_indexes(sm, self.bio, chunk.msgs)
+            self.chunks.append(_chunk_index(sm, (start, end), (chunk_start, chunk_end), offsets,
+                                            self.bio.tell() - chunk_end, self.compression, len(compressed), len(raw)))
             self.chunk = sm.PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))
             # a complete file until the next chunk: seek() hands the tail to the OS
             pos = self.bio.tell()
