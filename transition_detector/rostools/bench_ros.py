@@ -91,6 +91,15 @@ def bench_ros(plan=None, progress=print) -> dict:
     return {"course": BENCH_COURSE, "variants": dict(VARIANTS), "runs": runs}
 
 
+def _stop(proc) -> None:
+    """SIGTERM, then SIGKILL if it is still there after 10 s."""
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
 def _one(env: dict, ex_name: str, rate: float, seconds: float) -> dict:
     import rclpy
 
@@ -144,11 +153,7 @@ def _one(env: dict, ex_name: str, rate: float, seconds: float) -> dict:
             ex.spin_once(timeout_sec=0.05)
     finally:
         rclpy.try_shutdown(context=ctx)
-        det.terminate()
-        try:
-            det.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            det.kill()
+        _stop(det)
     cpu_pct = 100.0 * (cpu1 - cpu0) / (wall1 - wall0) if cpu0 is not None else float("nan")
     return _run_figures(ex_name, rate, seconds, published, pub_seconds, cpu_pct, hop, trl, diags)
 
