@@ -46,7 +46,7 @@ class Mode(IntEnum):
 
 
 class EventKind(IntEnum):
-    """Gait events found per leg by :mod:`transition_detector.events`."""
+    """Gait events found per leg by the detector (:class:`transition_detector.detector.Detector`, per-leg state)."""
 
     MHF = 1  # maximum hip flexion during swing
     HS = 2  # heel strike (foot load rises through its contact threshold)
