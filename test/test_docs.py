@@ -37,3 +37,10 @@ def test_the_config_dataclass_has_exactly_the_declared_parameters_in_order():
 
     with pytest.raises(ConfigError, match="sit_boundary_deg"):
         EventConfig.from_mapping({"sit_boundary_deg": True})
+
+
+def test_every_launch_argument_is_in_the_readme():
+    launch = (README.parent / "launch" / "exo.launch.py").read_text(encoding="utf-8")
+    args = re.findall(r'DeclareLaunchArgument\("([a-z_]+)"', launch)
+    text = README.read_text(encoding="utf-8")
+    assert args and all(f"| `{a}` |" in text for a in args), [a for a in args if f"| `{a}` |" not in text]
