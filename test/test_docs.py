@@ -44,3 +44,14 @@ def test_every_launch_argument_is_in_the_readme():
     args = re.findall(r'DeclareLaunchArgument\("([a-z_]+)"', launch)
     text = README.read_text(encoding="utf-8")
     assert args and all(f"| `{a}` |" in text for a in args), [a for a in args if f"| `{a}` |" not in text]
+
+
+def test_the_choices_are_enums_with_one_home():
+    from transition_detector.classifiers import BACKENDS, Backend
+    from transition_detector.config import ALGORITHMS, Algorithm
+    from transition_detector.drivers import Driver
+    from transition_detector.modes import FEATURE_DEFINITIONS, FEATURES_AT, Feature
+
+    assert ALGORITHMS == tuple(a.value for a in Algorithm) and BACKENDS == tuple(b.value for b in Backend)
+    assert {f.value for f in Feature} == set(FEATURE_DEFINITIONS) == {f for fs in FEATURES_AT.values() for f in fs}
+    assert Feature.ICF2 == "icf2" and Backend.MODEL == "model" and {d.value for d in Driver} >= {"sim", "replay"}

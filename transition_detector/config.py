@@ -6,6 +6,7 @@ newtons, so one configuration serves 50 Hz, 200 Hz and 1 kHz input.
 
 from __future__ import annotations
 
+import enum
 import math
 import os
 import sys
@@ -19,6 +20,7 @@ from .errors import ConfigError
 from .modes import FEATURES_AT, TRANSITIONS
 
 __all__ = [
+    "Algorithm",
     "EventConfig",
     "ClassifierConfig",
     "DetectorConfig",
@@ -28,15 +30,20 @@ __all__ = [
     "load_config",
 ]
 
-ALGORITHMS = (
-    "logistic_regression",
-    "linear_svm",
-    "knn",
-    "naive_bayes",
-    "random_forest",
-    "gradient_boosting",
-    "manual",
-)
+class Algorithm(str, enum.Enum):
+    """Who made a classifier's intervals: one of the paper's six scikit-learn models, or a person."""
+
+    LOGISTIC_REGRESSION = "logistic_regression"
+    LINEAR_SVM = "linear_svm"
+    KNN = "knn"
+    NAIVE_BAYES = "naive_bayes"
+    RANDOM_FOREST = "random_forest"
+    GRADIENT_BOOSTING = "gradient_boosting"
+    MANUAL = "manual"
+
+
+#: The algorithm names, as a thresholds file spells them.
+ALGORITHMS = tuple(a.value for a in Algorithm)
 
 
 class ParamSpec(NamedTuple):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from enum import IntEnum
+from enum import Enum, IntEnum
 from typing import NamedTuple
 
 __all__ = [
@@ -12,6 +12,7 @@ __all__ = [
     "TRANSITIONS",
     "TransitionSpec",
     "transition_name",
+    "Feature",
     "FEATURES_AT",
     "DEFAULT_GATES",
     "NEGATIVE_COST",
@@ -92,11 +93,21 @@ FEATURE_DEFINITIONS = {
                 "thigh near vertical, a level step well forward)",
 }
 
+class Feature(str, Enum):
+    """The features a classifier or a gate can read (:data:`FEATURE_DEFINITIONS`); equal to its name."""
+
+    ICF1 = "icf1"
+    ICF2 = "icf2"
+    ICF3 = "icf3"
+    CONTRA_HS = "contra_hs"
+    HS_ANGLE = "hs_angle"
+
+
 #: The features measured at each event: the first is the paper's; the rest can gate it (a box).
 FEATURES_AT = {
-    EventKind.MHF: ("icf1",),
-    EventKind.HS: ("icf2", "contra_hs", "hs_angle"),
-    EventKind.CROSS: ("icf3",),
+    EventKind.MHF: (Feature.ICF1.value,),
+    EventKind.HS: (Feature.ICF2.value, Feature.CONTRA_HS.value, Feature.HS_ANGLE.value),
+    EventKind.CROSS: (Feature.ICF3.value,),
 }
 
 #: Gates the training adds by default (beyond the paper; docs/DESIGN.md, "Real wearers").
