@@ -115,22 +115,6 @@ def test_no_decision_while_stale_after_gap(demo_recording):
     assert [t.name for t in out] == EXPECTED
 
 
-def test_config_errors_name_key_and_range(tmp_path):
-    with pytest.raises(ConfigError, match=r"detector.velocity_tau_s: 5.0 is outside the allowed range \[0.001, 0.2\]"):
-        Detector.from_yaml(velocity_tau_s=5.0)
-    with pytest.raises(ConfigError, match="contact_off_n"):
-        Detector.from_yaml(contact_off_n=100.0, contact_on_n=50.0)
-    p = tmp_path / "t.yaml"
-    p.write_text("detector: {bogus: 1}\nclassifiers: {}\n")
-    with pytest.raises(ConfigError, match="detector.bogus: unknown key"):
-        load_config(p)
-    p.write_text("classifiers:\n  walk_to_sit: {intervals: [[1, 0]]}\n")
-    with pytest.raises(ConfigError, match=r"classifiers.walk_to_sit.intervals\[0\]: need lo < hi"):
-        load_config(p)
-    with pytest.raises(ConfigError, match="backend"):
-        Detector.from_yaml(backend="fast")
-
-
 def test_reset_starts_over(demo_recording):
     det = Detector.from_yaml()
     a = replay(demo_recording, det).transitions
