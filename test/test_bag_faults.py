@@ -85,7 +85,11 @@ def _check(path, samples):
     if len(got) < len(samples):
         assert reported, "samples lost without a report"
     if b.truncated or b.skipped:
-        rec_meta = bag_to_recording(b).meta if len(got) else {}
+        try:
+            rec_meta = bag_to_recording(b).meta if len(got) else {}
+        except RecordingError as err:  # e.g. every message of one insole lost: one line, not a traceback
+            assert "\n" not in str(err)
+            rec_meta = {}
         assert not rec_meta or rec_meta["skipped"] == b.skipped
     return len(got), reported
 
@@ -199,3 +203,16 @@ def test_a_file_left_between_flushes_reads_with_the_standard_mcap_reader(tmp_pat
 
     with AnyReader([root / "part_0000"]) as ar:
         assert {c.topic: c.msgcount for c in ar.connections}[JOINT] == N
+
+
+@pytest.mark.parametrize("edits", [[(0.9375, 10), (0.0078125, 0)], [(0.9375, 0), (0.0078125, 0)]])
+def test_a_damaged_schema_is_counted_not_raised(bag, tmp_path, edits):
+    """Two byte edits hypothesis found: one in the schema of the summary (the loads then decode without
+    ``header.stamp``), one in the header; the bag reads with its losses reported or fails in one line."""
+    data, samples = bag
+    b = bytearray(data)
+    for where, value in edits:
+        b[int(where * len(b))] = value
+    f = tmp_path / "damaged.mcap"
+    f.write_bytes(bytes(b))
+    _check(f, samples)

@@ -430,22 +430,32 @@ def read_bag(path: str | Path) -> BagContents:
                 except ValueError:
                     out.bad_joint_msgs += 1
                     continue
+                except (AttributeError, TypeError):  # decoded with a damaged schema: counted
+                    out.bad_messages[topic] = out.bad_messages.get(topic, 0) + 1
+                    continue
                 jn.append(ns)
                 jl.append(log_ns)
                 th.append((a, b))
             elif topic in LOAD_TOPICS:
                 side = LOAD_TOPICS.index(topic)
-                ns, v = wrench_to_load(m)
+                try:
+                    ns, v = wrench_to_load(m)
+                except (AttributeError, TypeError, ValueError):  # decoded with a damaged schema: counted
+                    out.bad_messages[topic] = out.bad_messages.get(topic, 0) + 1
+                    continue
                 ln[side].append(ns)
                 lv[side].append(v)
             elif topic in (TRUTH_TOPIC, MODE_TOPIC):
                 try:
                     mode = Mode.from_label(m.data)
-                except ValueError:
+                except (AttributeError, TypeError, ValueError):
                     continue
                 (out.truth if topic == TRUTH_TOPIC else out.live_modes).append((log_ns, mode))
             elif topic == TRANSITION_TOPIC:
-                out.live_transitions.append(LiveTransition(*transition_event_fields(m), log_ns))
+                try:
+                    out.live_transitions.append(LiveTransition(*transition_event_fields(m), log_ns))
+                except (AttributeError, TypeError, ValueError):
+                    out.bad_messages[topic] = out.bad_messages.get(topic, 0) + 1
     out.joint_ns = np.asarray(jn, dtype=np.int64)
     out.joint_log_ns = np.asarray(jl, dtype=np.int64)
     out.thigh_deg = np.asarray(th, dtype=float).reshape(-1, 2)
