@@ -392,3 +392,24 @@ def test_an_insole_that_reads_again_mid_stance_gives_no_heel_strike():
     left = [(ts, x) for ts, leg, x in hs if leg == "left" and ts >= end - 1e-9]
     assert left and left[0][0] > end + 0.1, f"a heel strike at the revival sample: {left[:2]}"
     assert max(x for _, x in left) < 15.0
+
+
+#: The demo wearer's transitions, at the exact sample that decides each (index into the recording), with the
+#: leg and feature that decided it.  A change in any filter, event or rule moves one of them: update this
+#: only with a reason (docs/RESULTS.md), as the golden bag (make bags).
+DEMO_TRANSITIONS = [
+    (537, "walk_to_sit", "left", "icf3"), (1578, "sit_to_walk", "left", "icf3"),
+    (2555, "walk_to_stair_ascent", "left", "icf1"), (3478, "stair_ascent_to_walk", "right", "contra_hs"),
+    (6093, "walk_to_stair_descent", "left", "icf2"), (6893, "stair_descent_to_walk", "right", "contra_hs"),
+    (8421, "walk_to_sit", "left", "icf3"), (9289, "sit_to_walk", "left", "icf3"),
+]
+
+
+def test_demo_transitions_at_their_exact_samples(demo_recording):
+    det = Detector.from_yaml()
+    got = []
+    for i, row in enumerate(demo_recording.rows()):
+        tr = det.update(*row)
+        if tr is not None:
+            got.append((i, tr.name, tr.leg, tr.feature))
+    assert got == DEMO_TRANSITIONS

@@ -30,7 +30,7 @@ from transition_detector.errors import TransitionDetectorError
 __all__ = [
     "SENSOR", "SENSOR_IN", "LATCHED", "EVENTS", "DIAG", "JOINT_TOPIC", "LOAD_TOPICS", "MODE_TOPIC", "TRANSITION_TOPIC",
     "TRUTH_TOPIC", "DIAGNOSTICS_TOPIC", "ParamError", "Params", "Stats", "StampGaps", "diagnostic_array", "run_node",
-    "fail", "loopback_env", "topic_key",
+    "fail", "loopback_env", "topic_key", "spin_until_shutdown",
 ]
 
 
@@ -266,6 +266,17 @@ def loopback_env(default_domain: str = "57") -> dict:
 def fail(node_name: str, message: str) -> int:
     print(f"{node_name}: error: {message}", file=sys.stderr, flush=True)
     return 2
+
+
+def spin_until_shutdown(executor) -> int:
+    """Spin ``executor`` (with a timeout, so signals get through) until rclpy shuts down; returns 0."""
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    rclpy.try_shutdown()
+    return 0
 
 
 def _stop_once(signum, frame) -> None:

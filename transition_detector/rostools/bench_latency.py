@@ -276,7 +276,6 @@ _STEP_VARIANTS = ("built", "reused", "not publishing")
 def _sink() -> int:
     """A subscriber process for :func:`step`: the node's three output topics matched, taken, dropped."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
 
     from lifecycle_msgs.msg import TransitionEvent
@@ -284,6 +283,7 @@ def _sink() -> int:
 
     from msg_bridge.contract import MODE_ID_TOPIC, MODE_TOPIC, TRANSITION_TOPIC
     from msg_bridge.qos import EVENTS, LATCHED
+    from transition_detector.nodes.common import spin_until_shutdown
 
     rclpy.init()
     node = rclpy.create_node("step_sink")
@@ -292,13 +292,7 @@ def _sink() -> int:
         node.create_subscription(cls, topic, lambda m: None, qos, raw=True)
     ex = EventsExecutor()
     ex.add_node(node)
-    try:
-        while rclpy.ok():
-            ex.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    rclpy.try_shutdown()
-    return 0
+    return spin_until_shutdown(ex)
 
 
 def _feed(node, rows, base_ns: int, out: tuple, ex) -> None:

@@ -252,7 +252,7 @@ def _bare(waitset: bool = False) -> int:
     from sensor_msgs.msg import JointState
 
     from transition_detector.nodes import waitset as ws
-    from transition_detector.nodes.common import SENSOR_IN
+    from transition_detector.nodes.common import SENSOR_IN, spin_until_shutdown
 
     rclpy.init()
     node = rclpy.create_node("bench_bare", start_parameter_services=not waitset)
@@ -262,15 +262,12 @@ def _bare(waitset: bool = False) -> int:
         node.create_subscription(cls, topic, lambda raw: None, SENSOR_IN, raw=True, callback_group=group)
     ex = SingleThreadedExecutor() if waitset else EventsExecutor()
     ex.add_node(node)
-    try:
-        if waitset:
+    if waitset:
+        try:
             ws.WaitSetLoop(node, ex).run()
-        while rclpy.ok():
-            ex.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    rclpy.try_shutdown()
-    return 0
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+    return spin_until_shutdown(ex)
 
 
 def _print_cpu(res: dict) -> int:
