@@ -113,7 +113,7 @@ transition_detector:
     load_negative_tolerance_n: 5.0
     # 1: after a transition, a gait event decides again only if its swing began after that transition (one step in the new mode: no SA->W and W->SD on the same step off the top stair); 0: off [flag]
     one_step_rule: true
-    # 1: the paper's SD->W (ICF-2 at heel strike) ends stair descent; 0: stair descent ends at the first heel strike whose other thigh trails behind (level_contra_deg) or at quiet standing. The first floor step is a descent step to the thigh, and a contact seen early shrinks every descent step's ICF-2 to a floor step's: the paper's exit then fires mid-flight (docs/DESIGN.md, "Real wearers"). While an insole is dead, the paper's exit is used either way [flag]
+    # 1: the paper's SD->W (ICF-2 at heel strike) ends stair descent; 0: stair descent ends at the first heel strike whose other thigh trails behind (level_contra_deg) or at quiet standing. The first floor step is a descent step to the thigh, and a contact seen early shrinks every descent step's ICF-2 to a floor step's: the paper's exit then fires mid-flight (docs/DESIGN.md, "Real wearers"). Where the level step cannot judge (an insole dead, or the other foot reading airborne at this heel strike) the paper's exit is used either way [flag]
     descent_icf2_exit: false
     # in stair descent, a heel strike with the other thigh this far or more behind its standing angle (the trailing foot no longer on a higher step: a level step) returns to walk, whatever ICF-2 says (a late exit when the paper's SD->W missed the bottom step); -60 = off [deg]
     level_contra_deg: -5.0

@@ -124,8 +124,9 @@ PARAMETERS: dict[str, ParamSpec] = {
         "1: the paper's SD->W (ICF-2 at heel strike) ends stair descent; 0: stair descent ends at the first "
         "heel strike whose other thigh trails behind (level_contra_deg) or at quiet standing. The first floor step "
         "is a descent step to the thigh, and a contact seen early shrinks every descent step's ICF-2 to a floor "
-        "step's: the paper's exit then fires mid-flight (docs/DESIGN.md, \"Real wearers\"). While an insole "
-        "is dead, the paper's exit is used either way",
+        "step's: the paper's exit then fires mid-flight (docs/DESIGN.md, \"Real wearers\"). Where the level step "
+        "cannot judge (an insole dead, or the other foot reading airborne at this heel strike) the paper's exit "
+        "is used either way",
     ),
     "level_contra_deg": ParamSpec(
         -5.0, -60.0, 60.0, "deg",

@@ -746,9 +746,11 @@ class Detector:
         return self._left.seat, self._right.seat
 
     def _decide(self, t_s: float, leg: _Leg, ev: int) -> Transition | None:
-        if self._mode is Mode.STAIR_DESCENT and not (self._icf2_exit or self._left.dead or self._right.dead):
-            # the descent ends at the level step (_level_step) or at quiet standing; with an insole
-            # dead, half the heel strikes are gone and the paper's ICF-2 exit on the live leg is kept
+        if self._mode is Mode.STAIR_DESCENT and not (self._icf2_exit or self._left.dead or self._right.dead
+                                                     or leg.contra_hs != leg.contra_hs):
+            # the descent ends at the level step (_level_step) or at quiet standing.  The paper's ICF-2
+            # exit is kept where the level step cannot judge: an insole dead (half the heel strikes are
+            # gone), or the other foot reading airborne at this heel strike (no trailing thigh to read)
             return None
         for bit, feature, decide, target, cfg, gates in self._active:
             if ev & bit:

@@ -183,7 +183,8 @@ def _decide_cases(rules: dict) -> str:
     for m in Mode:
         body = []
         if m is Mode.STAIR_DESCENT and rules[m]:  # as Detector._decide (descent_icf2_exit)
-            body.append("        if (!P_ICF2_EXIT && !s->left.dead && !s->right.dead)\n            break;\n")
+            body.append("        if (!P_ICF2_EXIT && !s->left.dead && !s->right.dead && g->contra_hs == g->contra_hs)\n"
+                        "            break;\n")
         for spec, cfg, gates in rules[m]:
             n = _cname(spec.name)
             bit = _BIT_C[spec.event]
