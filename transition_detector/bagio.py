@@ -85,6 +85,10 @@ class BagContents:
     chunks_read: int = 0
     bad_joint_msgs: int = 0
 
+    def count_bad(self, topic: str) -> None:
+        """One more message of ``topic`` that did not decode (kept in :attr:`bad_messages`)."""
+        self.bad_messages[topic] = self.bad_messages.get(topic, 0) + 1
+
 
 def is_bag(p: Path) -> bool:
     return p.is_dir() and ((p / "metadata.yaml").is_file() or (p / "recording.yaml").is_file()
@@ -205,15 +209,15 @@ class _File:
             raise _Cut
         topic, dec = self.decoder(_u16(b, o))
         if topic is None:
-            self.out.bad_messages["<unknown channel>"] = self.out.bad_messages.get("<unknown channel>", 0) + 1
+            self.out.count_bad("<unknown channel>")
             return None
         if dec is None:
-            self.out.bad_messages[topic] = self.out.bad_messages.get(topic, 0) + 1
+            self.out.count_bad(topic)
             return None
         try:
             msg = dec(bytes(b[o + 22:end]))
         except Exception:  # noqa: BLE001 - undecodable bytes (a bag without CRCs): counted, never raised
-            self.out.bad_messages[topic] = self.out.bad_messages.get(topic, 0) + 1
+            self.out.count_bad(topic)
             return None
         return topic, _u64(b, o + 6), msg
 
@@ -431,7 +435,7 @@ def read_bag(path: str | Path) -> BagContents:
                     out.bad_joint_msgs += 1
                     continue
                 except (AttributeError, TypeError):  # decoded with a damaged schema: counted
-                    out.bad_messages[topic] = out.bad_messages.get(topic, 0) + 1
+                    out.count_bad(topic)
                     continue
                 jn.append(ns)
                 jl.append(log_ns)
@@ -441,7 +445,7 @@ def read_bag(path: str | Path) -> BagContents:
                 try:
                     ns, v = wrench_to_load(m)
                 except (AttributeError, TypeError, ValueError):  # decoded with a damaged schema: counted
-                    out.bad_messages[topic] = out.bad_messages.get(topic, 0) + 1
+                    out.count_bad(topic)
                     continue
                 ln[side].append(ns)
                 lv[side].append(v)
@@ -455,7 +459,7 @@ def read_bag(path: str | Path) -> BagContents:
                 try:
                     out.live_transitions.append(LiveTransition(*transition_event_fields(m), log_ns))
                 except (AttributeError, TypeError, ValueError):
-                    out.bad_messages[topic] = out.bad_messages.get(topic, 0) + 1
+                    out.count_bad(topic)
     out.joint_ns = np.asarray(jn, dtype=np.int64)
     out.joint_log_ns = np.asarray(jl, dtype=np.int64)
     out.thigh_deg = np.asarray(th, dtype=float).reshape(-1, 2)

@@ -336,25 +336,39 @@ def _bench_scaling_lines(res: dict) -> list[str]:
 
 
 def _bench_latency_lines(lat: dict | None) -> list[str]:
-    """The detector node's stamp -> transition latency on every sample, beside the floor (rostools.bench_latency)."""
+    """The latency section of the benchmark table (empty when it did not run)."""
     if not lat or not lat.get("latency"):
         return []
+    return ["", "latency, sample stamp -> /locomotion/transition received by another process (detector publishing "
+            "on every sample; bridge and recorder running):"] + ["  " + line for line in latency_lines(lat)]
+
+
+def latency_lines(res: dict) -> list[str]:
+    """The figures of ``python -m transition_detector.rostools.bench_latency`` as plain text: per rate the
+    latency, the one hop and the floor loop; the node's step with and without a transition; housekeeping."""
     nan = float("nan")
-    out = ["", "latency, sample stamp -> /locomotion/transition received by another process (detector publishing "
-           "on every sample; bridge and recorder running):",
-           f"  {'rate':>6} {'samples':>8} {'p50 ms':>7} {'p99 ms':>7} {'>2 ms %':>8} | {'one hop p99':>11} | "
-           f"{'floor p99 ms':>12} {'floor >2 ms %':>13}"]
-    for r in lat["latency"]:
+    out = [f"{'rate':>6} {'samples':>8} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} {'>2 ms %':>8}   "
+           f"{'hop p50':>7} {'hop p99':>7} {'hop >2 ms %':>11}   "
+           f"{'floor p50':>9} {'floor p99':>9} {'floor max':>9} {'floor >2 ms %':>13}"]
+    for r in res.get("latency", []):
         la, fl, hop = r.get("latency", {}), r.get("floor", {}), r.get("one_hop", {})
         if not la.get("n"):
-            out.append(f"  {r.get('rate_hz', nan):6.0f}  no samples received")
+            out.append(f"{r.get('rate_hz', nan):6.0f}  no samples received: {r.get('log_tail', '')[-500:]}")
             continue
-        out.append(f"  {r['rate_hz']:6.0f} {la['n']:8d} {la['p50_ms']:7.3f} {la['p99_ms']:7.3f} "
-                   f"{la['over_2ms_pct']:8.3f} | {hop.get('p99_ms', nan):11.3f} | {fl.get('p99_ms', nan):12.3f} "
-                   f"{fl.get('over_2ms_pct', nan):13.3f}")
-    st = lat.get("step") or {}
-    for k, v in st.items():
+        out.append(f"{r['rate_hz']:6.0f} {la['n']:8d} {la['p50_ms']:7.3f} {la['p99_ms']:7.3f} {la['max_ms']:7.2f} "
+                   f"{la['over_2ms_pct']:8.3f}   {hop.get('p50_ms', nan):7.3f} {hop.get('p99_ms', nan):7.3f} "
+                   f"{hop.get('over_2ms_pct', nan):11.3f}   {fl['p50_ms']:9.3f} {fl['p99_ms']:9.3f} "
+                   f"{fl['max_ms']:9.2f} {fl['over_2ms_pct']:13.3f}")
+    if res.get("latency"):
+        out.append(f"floor: {res['latency'][0]['floor_kind']}, 1 kHz, run beside each rate")
+    st = res.get("step") or {}
+    for k, v in st.items():  # the variants, in the order measured
         if isinstance(v, dict) and "transition_step_median_us" in v:
-            out.append(f"  node step emitting a transition, {k}: median {v['transition_step_median_us']:.1f} µs; "
-                       f"without: {v['plain_step_median_us']:.1f} µs")
+            out.append(f"step emitting a transition, {k}: median {v['transition_step_median_us']:.1f} µs "
+                       f"(p90 {v['transition_step_p90_us']:.1f}, n {v['transition_steps']}); "
+                       f"a step without: {v['plain_step_median_us']:.1f} µs")
+    h = st.get("housekeeping")
+    if h:
+        out.append(f"housekeeping: check {h['check_median_us']:.1f} µs ({h['checks_per_s']:.0f}/s), executor pass "
+                   f"{h['executor_pass_median_us']:.1f} µs (1/s): {h['cpu_pct_of_a_core']:.2f} % of a core")
     return out

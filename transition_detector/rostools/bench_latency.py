@@ -348,31 +348,9 @@ def _housekeeping_cost(node, ex, waitset, n: int = 200) -> dict:
 
 
 def _print(res: dict) -> None:
-    nan = float("nan")
-    print(f"{'rate':>6} {'samples':>8} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} {'>2 ms %':>8}   "
-          f"{'hop p50':>7} {'hop p99':>7} {'hop >2 ms %':>11}   "
-          f"{'floor p50':>9} {'floor p99':>9} {'floor max':>9} {'floor >2 ms %':>13}")
-    for r in res["latency"]:
-        lat, fl, hop = r["latency"], r["floor"], r["one_hop"]
-        if not lat.get("n"):
-            print(f"{r['rate_hz']:6.0f}  no samples received: {r.get('log_tail', '')[-500:]}")
-            continue
-        print(f"{r['rate_hz']:6.0f} {lat['n']:8d} {lat['p50_ms']:7.3f} {lat['p99_ms']:7.3f} {lat['max_ms']:7.2f} "
-              f"{lat['over_2ms_pct']:8.3f}   {hop.get('p50_ms', nan):7.3f} {hop.get('p99_ms', nan):7.3f} "
-              f"{hop.get('over_2ms_pct', nan):11.3f}   {fl['p50_ms']:9.3f} {fl['p99_ms']:9.3f} {fl['max_ms']:9.2f} "
-              f"{fl['over_2ms_pct']:13.3f}")
-    if res["latency"]:
-        print(f"floor: {res['latency'][0]['floor_kind']}, 1 kHz, run beside each rate")
-    st = res.get("step")
-    if st:
-        for k in _STEP_VARIANTS:
-            s = st[k]
-            print(f"step emitting a transition, {k}: median {s['transition_step_median_us']:.1f} us "
-                  f"(p90 {s['transition_step_p90_us']:.1f}, n {s['transition_steps']}); "
-                  f"a step without: {s['plain_step_median_us']:.1f} us")
-        h = st["housekeeping"]
-        print(f"housekeeping: check {h['check_median_us']:.1f} us ({h['checks_per_s']:.0f}/s), executor pass "
-              f"{h['executor_pass_median_us']:.1f} us (1/s): {h['cpu_pct_of_a_core']:.2f} % of a core")
+    from transition_detector.reporting import latency_lines
+
+    print("\n".join(latency_lines(res)))
 
 
 def main(argv=None) -> int:
