@@ -181,6 +181,40 @@ def test_a_second_sigint_while_stopping_is_no_traceback():
         assert bridge.returncode == 0, out
 
 
+_SIGNAL_IN_CPP = """
+import signal, sys
+from transition_detector.nodes.common import _stop_once, run_node
+
+class Node:
+    def destroy_node(self):
+        pass
+
+def body(node):
+    if sys.argv[1] == "signal":
+        try:
+            # the Python handler running before rclpy's signal thread has shut the context down (a race)
+            _stop_once(signal.SIGINT, None)
+        except KeyboardInterrupt:
+            # what pybind11 makes of it when the signal lands inside rclpy's C++ (a take_message)
+            raise RuntimeError("Unable to convert call argument '0' to Python object")
+    raise RuntimeError("a real bug")
+
+sys.exit(run_node("probe", Node, body, ["probe"]))
+"""
+
+
+def test_the_stop_signal_landing_inside_rclpys_cpp_is_a_clean_stop_and_a_real_error_is_not():
+    """CI once saw the bridge print a traceback at SIGINT: the signal handler's KeyboardInterrupt raised while
+    rclpy's C++ was converting a message came out of pybind11 as RuntimeError, with rclpy.ok() still true."""
+    env = ros_env(24)
+    stopped = subprocess.run([sys.executable, "-c", _SIGNAL_IN_CPP, "signal"], env=env, capture_output=True,
+                             text=True, timeout=60)
+    assert stopped.returncode == 0 and "Traceback" not in stopped.stderr, stopped.stderr
+    bug = subprocess.run([sys.executable, "-c", _SIGNAL_IN_CPP, "bug"], env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert bug.returncode == 1 and "a real bug" in bug.stderr, bug.stderr
+
+
 def test_a_4x_replay_waits_for_its_subscriber(tmp_path):
     from rclpy.qos import qos_profile_sensor_data
 

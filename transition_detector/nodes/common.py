@@ -9,6 +9,7 @@ import enum
 import os
 import signal
 import sys
+import threading
 import time
 from typing import Any, Callable
 
@@ -279,7 +280,11 @@ def spin_until_shutdown(executor) -> int:
     return 0
 
 
+_STOP_SIGNALLED = threading.Event()
+
+
 def _stop_once(signum, frame) -> None:
+    _STOP_SIGNALLED.set()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
     raise KeyboardInterrupt
@@ -312,9 +317,11 @@ def run_node(name: str, make: Callable[[], Any], body: Callable[[Any], int | Non
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        if rclpy.ok():
+        if rclpy.ok() and not _STOP_SIGNALLED.is_set():
             raise
-        # a publish that raced the shutdown (RCLError: publisher's context is invalid): a clean stop
+        # a publish that raced the shutdown (RCLError: publisher's context is invalid), or the stop signal's
+        # KeyboardInterrupt raised inside rclpy's C++ (pybind11 turns it into "RuntimeError: Unable to convert
+        # call argument"): a clean stop
     finally:
         # a second Ctrl-C or SIGTERM (the terminal's and a supervisor's) must not cut the cleanup short
         for sig in (signal.SIGINT, signal.SIGTERM):
