@@ -413,3 +413,55 @@ def test_demo_transitions_at_their_exact_samples(demo_recording):
         if tr is not None:
             got.append((i, tr.name, tr.leg, tr.feature))
     assert got == DEMO_TRANSITIONS
+
+
+def test_a_heel_strike_whose_other_foot_read_airborne_all_its_swing_names_that_insole_at_once():
+    """Walking has no flight phase: a zero insole is named at the first heel strike of the other foot whose
+    swing began after the fault, i.e. within one stride, before the 1.2 s liveness window could."""
+    from transition_detector import faults
+    from transition_detector.modes import EventKind
+
+    rec = simulate("stand:2,walk:12", Subject(name="f", rate_hz=200.0), seed=6)
+    t0 = 5.0
+    bad = faults.zero_insole(rec, "right", t0, float(rec.t_s[-1]))
+    det = Detector.from_yaml()
+    hs = []
+    det.set_event_sink(lambda ts, leg, kind, x, f: hs.append((ts, leg)) if kind == EventKind.HS else None)
+    named = None
+    for row in bad.rows():
+        det.update(*row)
+        if named is None and "insole_right_zero" in det.active_faults:
+            named = row[0]
+    left_hs = [ts for ts, leg in hs if leg == "left" and ts > t0]
+    assert named is not None and named in left_hs[:2], (named, left_hs[:3])
+    assert named - t0 <= 1.2, named - t0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_descent_ends_at_the_floor_with_either_insole_dead(seed):
+    """The leading foot's heel strike onto the floor reads the trailing thigh still flexed on the last stair;
+    with the other insole dead, the level step is the live foot leaving the floor with its thigh behind
+    (to_angle), not the paper's ICF-2 exit a step later."""
+    from transition_detector import faults
+
+    rec = simulate("stand:2,walk:6,stairs_down:8,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=seed)
+    t_walk = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_DESCENT))[-1] + 1]
+    features = set()
+    for leg in ("left", "right"):
+        bad = faults.zero_insole(rec, leg, t_walk - 4.0, float(rec.t_s[-1]))
+        exits = [tr for tr in replay(bad, Detector.from_yaml()).transitions if tr.name == "stair_descent_to_walk"]
+        assert len(exits) == 1 and -0.2 <= exits[0].t_s - t_walk <= 0.1, (leg, exits)
+        features.add(exits[0].feature)
+    assert "to_angle" in features, features
+
+
+def test_an_insole_that_dies_during_a_stand_up_gives_no_stair_ascent():
+    """A foot that reads airborne while the thigh still extends from the seat: the swing's MHF is the peak of
+    the flexion that follows, not the seated angle the thigh started from (ICF-1 ~ 54 deg: a false W->SA)."""
+    from transition_detector import faults
+
+    rec = simulate("stand:2,sit:4,walk:8,stand:2", Subject(name="s", rate_hz=200.0), seed=11)
+    t_up = rec.t_s[np.flatnonzero(rec.mode == int(Mode.SIT))[-1]]
+    for leg in ("left", "right"):
+        bad = faults.zero_insole(rec, leg, t_up + 0.3, float(rec.t_s[-1]))
+        assert [tr.name for tr in replay(bad, Detector.from_yaml()).transitions] == ["walk_to_sit", "sit_to_walk"]

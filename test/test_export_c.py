@@ -43,6 +43,7 @@ def _bits(x: float) -> str:
 
 
 DEAD = []  # per _python run: did an insole go dead (the thigh-only event path)?
+FLAGGED = []  # per _python run: did a heel strike show the other insole dead (no flight phase)?
 
 
 def _python(rows, det: Detector):
@@ -58,6 +59,7 @@ def _python(rows, det: Detector):
         stale.append(det.stale)
         dead = dead or det._left.dead or det._right.dead
     DEAD.append(dead)
+    FLAGGED.append(det._left.t_flag > -np.inf or det._right.t_flag > -np.inf)
     counters = [det.samples, det.gaps, det.transitions, det.decisions, *det.rejected.values(),
                 *det.fault_counts.values()]
     learnt = [_bits(x) for x in (*det.standing_angles(), *det.seated_angles(), det.adaptation_scale)]
@@ -149,11 +151,18 @@ def test_demo_course_gives_the_same_transitions(lib, demo):
 @pytest.mark.parametrize("kind", faults.SCENARIOS)
 def test_injected_faults_give_the_same_transitions(lib, demo, kind):
     subject = next(iter(sources.synthetic_population(1, seed=4242)))
-    for seed, rec in ((3, demo), (11, subject)):
-        _assert_same(_rows(faults.inject(rec, kind, seed=seed)), Detector.from_yaml(), CDetector(lib),
-                     f"{kind} on {rec.name}")
+    features, flagged = set(), False
+    for seed, rec in ((3, demo), (11, subject), (3, subject)):
+        trs = _assert_same(_rows(faults.inject(rec, kind, seed=seed)), Detector.from_yaml(), CDetector(lib),
+                           f"{kind} on {rec.name}")
+        features |= {t[4] for t in trs}
+        flagged = flagged or FLAGGED[-1]
         if "insole" in kind:
             assert DEAD[-1], "the dead-insole path was not reached"
+    if "insole" in kind:  # the descent's toe-off exit, which still works with one insole dead
+        assert FEATURE_IDS["to_angle"] in features
+    if kind == "zero_insole":
+        assert flagged, "no heel strike showed the other insole dead"
 
 
 def _stop_on_stairs(rec, mode: Mode, hold_s: float = 1.5) -> list:

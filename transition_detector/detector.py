@@ -52,6 +52,7 @@ _INF = math.inf
 _STAIRS = (Mode.STAIR_ASCENT, Mode.STAIR_DESCENT)
 
 _RISE = 8  # internal: the thigh left the learnt seated angle (becomes a CROSS after gating)
+_TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a stance)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
@@ -75,7 +76,7 @@ class _Leg:
     __slots__ = (
         "name", "tf", "v", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
-        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead",
+        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag", "flag",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol",
     )
 
@@ -118,6 +119,10 @@ class _Leg:
         self.thmin = theta
         self.thmax = 0.0
         self.dead = False  # the insole is stuck or zero: events from the thigh alone
+        self.theta_to = math.nan  # thigh angle at the last toe-off
+        self.t_hs = t  # when the stance that the last toe-off ended began
+        self.t_flag = -math.inf  # when the gait itself showed this insole dead (no flight phase in walking)
+        self.flag = ""
 
     def revive(self, t: float, load: float) -> None:
         """The insole reads again: take its contact from the load now, without an event (a fault
@@ -159,14 +164,19 @@ class _Leg:
                 self.smin = tf
             if load < self._off and t - self.t_change >= self._min_stance:
                 self.contact = False
+                self.t_hs = self.t_change
                 self.t_change = t
                 self.t_swing = t
                 self.fast = False
                 self.mhf_done = False
                 self.smax = tf
                 self.theta_mhf = math.nan
+                self.theta_to = tf
+                ev = _TO
         else:
             if tf > self.smax:
+                self.smax = tf
+            elif v < 0.0 and not self.fast:  # still extending: the swing's flexion (and its MHF) has not begun
                 self.smax = tf
             if not self.mhf_done:
                 if v > self._vmin:
@@ -600,6 +610,9 @@ class Detector:
             evl = self._gate_cross(t_s, evl, left, right)
             evr = self._gate_cross(t_s, evr, right, left)
         if (evl | evr) & _HS:
+            if self._airborne_other(t_s, evl, evr):
+                lc = left.contact or left.dead
+                rc = right.contact or right.dead
             # the other thigh, if its foot supports the body (a descent step lands while the trailing foot
             # still stands on the upper step; a contact seen late finds that foot already swinging)
             if evl & _HS:
@@ -620,7 +633,38 @@ class Detector:
             if tr is not None:
                 return tr
         if self._mode in _STAIRS and (evl | evr) & _HS:
-            return self._level_step(t_s, left if evl & _HS else right)
+            tr = self._level_step(t_s, left if evl & _HS else right)
+            if tr is not None:
+                return tr
+        if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO:
+            return self._level_toe_off(t_s, left if evl & _TO else right)
+        return None
+
+    def _airborne_other(self, t_s: float, evl: int, evr: int) -> bool:
+        """Walking has no flight phase: a heel strike whose other foot has read airborne since before this
+        foot's swing began shows that insole dead (named ``zero``/``stuck`` now, until its load moves)."""
+        named = False
+        for leg, other, ev in ((self._left, self._right, evl), (self._right, self._left, evr)):
+            if ev & _HS and not (other.contact or other.dead) and other.t_change < leg.t_swing:
+                other.flag = "zero" if other.anchor < other._off else "stuck"
+                other.t_flag = t_s
+                other.dead = True
+                named = True
+        return named
+
+    def _level_toe_off(self, t_s: float, leg: _Leg) -> Transition | None:
+        """In a descent, a foot leaves a stair with its thigh flexed (the body is lowered over it); a foot
+        that leaves the ground with its thigh behind the standing angle walked on the level: back to walk.
+        It reads one foot and its own thigh, so it still ends a descent when the other insole is dead."""
+        x = (leg.theta_to - leg.ref) / self._scale
+        cut = self._level_contra[Mode.STAIR_DESCENT]
+        if x <= cut and not (self._one_step and leg.t_hs <= self._t_last):
+            self._mode = Mode.WALK
+            self._active = self._rules[Mode.WALK]
+            self.transitions += 1
+            self._t_last = t_s
+            self.mode_reason = f"level step (to_angle at {leg.name} toe-off)"
+            return Transition(Mode.STAIR_DESCENT, Mode.WALK, t_s, leg.name, "to_angle", x, cut)
         return None
 
     def _level_step(self, t_s: float, leg: _Leg) -> Transition | None:
@@ -831,6 +875,8 @@ class Detector:
         """'stuck' / 'zero' when this insole's load has not moved for
         ``fault_window_s`` while its thigh swung (flexed by ``fault_thigh_range_deg``
         from its lowest angle) and the other insole's load moved."""
+        if leg.flag and leg.t_anchor <= leg.t_flag:
+            return leg.flag
         other = self._right if leg is self._left else self._left
         if (self._t - leg.t_anchor >= self._fault_win and leg.thmax >= self._fault_range
                 and other.t_anchor > leg.t_anchor):

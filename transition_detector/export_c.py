@@ -48,7 +48,8 @@ __all__ = ["export_c", "generate", "compile_shared", "load_library", "CDetector"
            "FEATURE_IDS", "LEG_IDS", "CFLAGS"]
 
 #: ``td_transition.feature`` values.
-FEATURE_IDS = {"icf1": 0, "icf2": 1, "icf3": 2, "contra_hs": 3, "hs_angle": 4, "posture": 5, "standing_s": 6}
+FEATURE_IDS = {"icf1": 0, "icf2": 1, "icf3": 2, "contra_hs": 3, "hs_angle": 4, "posture": 5, "standing_s": 6,
+               "to_angle": 7}
 #: ``td_transition.leg`` values.
 LEG_IDS = {"left": 0, "right": 1, "both": 2}
 #: The flags the bit-for-bit claim holds for (no fast-math, no FMA contraction).
@@ -461,7 +462,7 @@ enum { TD_SIT = 0, TD_WALK = 1, TD_STAIR_ASCENT = 2, TD_STAIR_DESCENT = 3 };
 enum { TD_LEFT = 0, TD_RIGHT = 1, TD_BOTH = 2 };
 /* td_transition.feature */
 enum { TD_F_ICF1 = 0, TD_F_ICF2 = 1, TD_F_ICF3 = 2, TD_F_CONTRA_HS = 3, TD_F_HS_ANGLE = 4,
-       TD_F_POSTURE = 5, TD_F_STANDING_S = 6 };
+       TD_F_POSTURE = 5, TD_F_STANDING_S = 6, TD_F_TO_ANGLE = 7 };
 /* reasons a sample is rejected (Detector.rejected), indices of td_state.rejected */
 enum { TD_R_NOT_FINITE = 0, TD_R_NOT_NUMERIC = 1, TD_R_ANGLE_RANGE = 2, TD_R_LOAD_NEGATIVE = 3,
        TD_R_TIME_NOT_INCREASING = 4, TD_R_TIME_JUMP = 5, TD_R_SPIKE = 6, TD_N_REJECT = 7 };
@@ -482,8 +483,8 @@ typedef struct {
 
 typedef struct {
     double tf, v, t_change, t_swing, smax, smin, rom, theta_mhf, theta_hs, contra_hs;
-    double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h;
-    int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
+    double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag;
+    int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead, flagged;
 } td_leg;
 
 typedef struct {
@@ -544,6 +545,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_HS 2
 #define TD_CROSS 4
 #define TD_RISE 8 /* internal: the thigh left the learnt seated angle */
+#define TD_TO 16  /* internal: toe-off */
 #define TD_ADAPT_KEEP 256
 #define TD_SPIKE_PERSIST_S 0.05
 #define TD_LEVEL_CONTRA_DEG (-6.0)
@@ -577,6 +579,10 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->thmin = theta;
     g->thmax = 0.0;
     g->dead = 0;
+    g->theta_to = NAN;
+    g->t_hs = t;
+    g->t_flag = -INFINITY;
+    g->flagged = 0;
 }
 
 /* _Leg.revive: the insole reads again; contact from the load now, no event */
@@ -621,15 +627,20 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             g->smin = tf;
         if (load < P_OFF && t - g->t_change >= P_MIN_STANCE) {
             g->contact = 0;
+            g->t_hs = g->t_change;
             g->t_change = t;
             g->t_swing = t;
             g->fast = 0;
             g->mhf_done = 0;
             g->smax = tf;
             g->theta_mhf = NAN;
+            g->theta_to = tf;
+            ev = TD_TO;
         }
     } else {
         if (tf > g->smax)
+            g->smax = tf;
+        else if (v < 0.0 && !g->fast) /* still extending: the swing's flexion has not begun */
             g->smax = tf;
         if (!g->mhf_done) {
             if (v > P_VMIN) {
@@ -737,6 +748,26 @@ static int td_level_step(td_state *s, double t, const td_leg *g, int leg, td_tra
     double cut = s->mode == TD_STAIR_DESCENT ? P_LEVEL_SD : P_LEVEL_SA;
     if (x <= cut && !(P_ONE_STEP && g->t_swing <= s->t_last))
         return td_fire(s, t, TD_WALK, leg, TD_F_CONTRA_HS, x, cut, out);
+    return 0;
+}
+
+/* _Detector._level_toe_off: in a descent, a foot leaving the ground with its thigh behind is a level step */
+static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
+    double x = (g->theta_to - g->ref) / s->scale;
+    if (x <= P_LEVEL_SD && !(P_ONE_STEP && g->t_hs <= s->t_last))
+        return td_fire(s, t, TD_WALK, leg, TD_F_TO_ANGLE, x, P_LEVEL_SD, out);
+    return 0;
+}
+
+/* _Detector._airborne_other: no flight phase in walking; a heel strike whose other foot has read airborne
+ * since before this foot's swing began shows that insole dead until its load moves */
+static int td_airborne_other(double t, int ev, const td_leg *g, td_leg *o) {
+    if ((ev & TD_HS) && !(o->contact || o->dead) && o->t_change < g->t_swing) {
+        o->flagged = 1;
+        o->t_flag = t;
+        o->dead = 1;
+        return 1;
+    }
     return 0;
 }
 
@@ -878,6 +909,8 @@ static void td_adapt(td_state *s, int evl, int evr) {
 }
 
 static int td_insole_fault(const td_state *s, const td_leg *g, const td_leg *o) {
+    if (g->flagged && g->t_anchor <= g->t_flag)
+        return 1;
     return s->t - g->t_anchor >= P_FAULT_WIN && g->thmax >= P_FAULT_RANGE && o->t_anchor > g->t_anchor;
 }
 
@@ -1096,6 +1129,12 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         evr = td_gate_cross(t, evr, R, L);
     }
     if ((evl | evr) & TD_HS) {
+        int named = td_airborne_other(t, evl, L, R); /* left first, as detector.py */
+        named |= td_airborne_other(t, evr, R, L);
+        if (named) {
+            lc = L->contact || L->dead;
+            rc = R->contact || R->dead;
+        }
         if (evl & TD_HS)
             L->contra_hs = rc ? R->tf - R->ref : NAN;
         if (evr & TD_HS)
@@ -1107,8 +1146,12 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         return 1;
     if (evr && td_decide(s, R, TD_RIGHT, evr, t, out))
         return 1;
-    if ((s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && ((evl | evr) & TD_HS))
-        return (evl & TD_HS) ? td_level_step(s, t, L, TD_LEFT, out) : td_level_step(s, t, R, TD_RIGHT, out);
+    if ((s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && ((evl | evr) & TD_HS)) {
+        if ((evl & TD_HS) ? td_level_step(s, t, L, TD_LEFT, out) : td_level_step(s, t, R, TD_RIGHT, out))
+            return 1;
+    }
+    if (s->mode == TD_STAIR_DESCENT && ((evl | evr) & TD_TO))
+        return (evl & TD_TO) ? td_level_toe_off(s, t, L, TD_LEFT, out) : td_level_toe_off(s, t, R, TD_RIGHT, out);
     return 0;
 }
 

@@ -82,7 +82,8 @@ TRANSITIONS: tuple[TransitionSpec, ...] = (
     TransitionSpec(Mode.STAIR_DESCENT, Mode.WALK, EventKind.HS, "icf2"),
 )
 
-FEATURE_UNITS = {"icf1": "deg", "icf2": "deg", "icf3": "deg/s", "contra_hs": "deg", "hs_angle": "deg"}
+FEATURE_UNITS = {"icf1": "deg", "icf2": "deg", "icf3": "deg/s", "contra_hs": "deg", "hs_angle": "deg",
+                 "to_angle": "deg"}
 FEATURE_DEFINITIONS = {
     "icf1": "thigh angle at maximum hip flexion (above the learnt standing angle)",
     "icf2": "thigh angle at the last maximum hip flexion minus thigh angle at heel strike",
