@@ -465,3 +465,30 @@ def test_an_insole_that_dies_during_a_stand_up_gives_no_stair_ascent():
     for leg in ("left", "right"):
         bad = faults.zero_insole(rec, leg, t_up + 0.3, float(rec.t_s[-1]))
         assert [tr.name for tr in replay(bad, Detector.from_yaml()).transitions] == ["walk_to_sit", "sit_to_walk"]
+
+
+def test_in_a_descent_a_foot_leaves_a_stair_with_its_thigh_flexed_and_the_floor_with_it_behind():
+    """The premise of the toe-off exit, measured on held-out synthetic subjects: every toe-off inside a
+    descent flight (more than 1 s from a mode change) has its thigh well above level_contra_deg, and level
+    walking's toe-offs sit below it."""
+    from transition_detector.sources import synthetic_population
+
+    cut = load_config(None).events.level_contra_deg
+    inside, level = [], []
+    for rec in synthetic_population(6, seed=1000):
+        det = Detector.from_yaml()
+        legs = (det._left, det._right)
+        was = [False, False]
+        k = int(round(1.0 * rec.rate_hz))
+        for i, row in enumerate(rec.rows()):
+            det.update(*row)
+            for j, leg in enumerate(legs):
+                if was[j] and not leg.contact and not leg.dead:
+                    m = rec.mode[i]
+                    if rec.mode[max(0, i - k)] == m == rec.mode[min(len(rec) - 1, i + k)]:
+                        (inside if m == Mode.STAIR_DESCENT else level if m == Mode.WALK else []).append(
+                            leg.theta_to - leg.ref)
+                was[j] = leg.contact
+    assert len(inside) > 50 and len(level) > 300
+    assert min(inside) > cut + 10.0, min(inside)
+    assert np.median(level) < cut - 5.0, np.median(level)
