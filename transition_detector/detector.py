@@ -163,16 +163,7 @@ class _Leg:
             if tf < self.smin:
                 self.smin = tf
             if load < self._off and t - self.t_change >= self._min_stance:
-                self.contact = False
-                self.t_hs = self.t_change
-                self.t_change = t
-                self.t_swing = t
-                self.fast = False
-                self.mhf_done = False
-                self.smax = tf
-                self.theta_mhf = math.nan
-                self.theta_to = tf
-                ev = _TO
+                ev = self._toe_off(t, tf)
         else:
             if tf > self.smax:
                 self.smax = tf
@@ -198,6 +189,19 @@ class _Leg:
                 self.contact = True
                 self.t_change = t
         return ev | self._crossings(t, tf, theta, load)
+
+    def _toe_off(self, t: float, tf: float) -> int:
+        """The foot leaves the ground: a swing begins."""
+        self.contact = False
+        self.t_hs = self.t_change
+        self.t_change = t
+        self.t_swing = t
+        self.fast = False
+        self.mhf_done = False
+        self.smax = tf
+        self.theta_mhf = math.nan
+        self.theta_to = tf
+        return _TO
 
     def _crossings(self, t: float, tf: float, theta: float, load: float) -> int:
         """The sit-boundary and stand-up crossings (gated by the caller); the insole liveness check."""
