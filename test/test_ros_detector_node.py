@@ -55,7 +55,7 @@ def test_detector_node_across_processes_matches_offline_replay():
             diags = []
             node.create_subscription(DiagnosticArray, "/diagnostics", diags.append,
                                      QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-            warm_up(ex, pj, pl, pr, diags)  # stamps < 0.9 s; the recording starts at 1 s (a gap: fresh events)
+            warm_up(ex, pj, pl, pr, diags)  # stamps < 0.6 s; the recording starts at 1 s (a gap: fresh events)
             t_start = time.monotonic()
             for i, (t, thl, thr, ll, lr) in enumerate(rec.rows()):
                 ns = int(round(t * 1e9)) + 1_000_000_000
@@ -301,3 +301,74 @@ def _feed_until_every_sample_returns(ex, pubs, rec, events: list, diags: list) -
     assert wait(ex, done, budget=20), (len(events), len(sent))
     wait(ex, lambda: False, budget=0.5)
     return sent
+
+
+def test_a_deferred_step_queues_and_the_flush_publishes_what_the_step_published():
+    """With ``defer_publish`` (the wait-set loop's setting) a step that emits a transition only queues it: nothing
+    reaches a subscriber until ``flush_outbox()``, which then publishes byte for byte what the step itself
+    published without it (TransitionEvent, mode, mode_id), for the same samples through a fresh detector."""
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import UInt8
+
+    from transition_detector.nodes.detector_node import DetectorNode
+
+    ros_env(14)
+    rec = simulate("stand:1.5,walk:4,stairs_up:4,walk:4,stairs_down:4,walk:3", Subject(name="ros", rate_hz=200.0),
+                   seed=5)
+    wires = _wires(rec)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        det_node = DetectorNode(context=ctx, parameter_overrides=[Parameter("autostart", value=False)])
+        assert det_node.trigger_configure().name == "SUCCESS"
+        det_node.trigger_activate()
+        with probe("deferred") as (node, ex):
+            deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            got = {"tr": [], "mode": [], "id": []}
+            node.create_subscription(TransitionEvent, "/locomotion/transition", got["tr"].append,
+                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+            node.create_subscription(String, "/locomotion/mode", got["mode"].append, deep, raw=True)
+            node.create_subscription(UInt8, "/locomotion/mode_id", got["id"].append, deep, raw=True)
+            assert wait(ex, lambda: len(got["mode"]) == 1 and len(got["id"]) == 1), got  # latched: walk
+            runs = {}
+            for defer in (False, True):
+                det_node.defer_publish = defer
+                det_node.det = type(det_node.det)(det_node.det.config, backend=det_node.det.backend)
+                det_node._reset_stream()
+                n0 = {k: len(v) for k, v in got.items()}
+                for ns, wl, wr, wj in wires:
+                    det_node.on_load_left(wl)
+                    det_node.on_load_right(wr)
+                    before, source, n_tr = det_node.transitions, det_node.det.mode, len(got["tr"])
+                    det_node.on_joints(wj)
+                    if det_node.transitions == before:
+                        assert not det_node.outbox
+                        continue
+                    if defer:  # queued, not sent: nothing arrives until the flush
+                        assert det_node.outbox == [(source, det_node.det.mode, ns)]
+                        assert not wait(ex, lambda: len(got["tr"]) > n_tr, budget=0.05)
+                        det_node.flush_outbox()
+                        assert not det_node.outbox
+                    want = {key: len(got[key]) + 1 for key in got}
+                    assert wait(ex, lambda: all(len(got[key]) >= want[key] for key in got)), got
+                runs[defer] = {key: [bytes(m) for m in v[n0[key]:]] for key, v in got.items()}
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    assert len(runs[False]["tr"]) >= 4
+    assert runs[True] == runs[False]
+    labels = [raw[20:20 + int.from_bytes(raw[16:20], "little") - 1].decode() for raw in runs[True]["tr"]]
+    assert labels == [t.name for t in replay(rec, Detector.from_yaml()).transitions]
+
+
+def _wires(rec) -> list:
+    """Per sample of ``rec``: (stamp ns, left load, right load, joint state), the messages as wire bytes."""
+    from rclpy.serialization import serialize_message
+
+    out = []
+    for t, thl, thr, ll, lr in rec.rows():
+        ns = int(round(t * 1e9)) + 1_000_000_000
+        out.append((ns, *(serialize_message(m) for m in (mb.load_to_wrench(ns, ll), mb.load_to_wrench(ns, lr),
+                                                          mb.thighs_to_joint_state(ns, thl, thr)))))
+    return out

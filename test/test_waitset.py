@@ -55,7 +55,8 @@ def test_the_loop_takes_raw_messages_services_timers_and_rebuilds(two_contexts):
     loop_node.create_service(GetState, "/ws_test/trigger", answer)
     ex = SingleThreadedExecutor(context=ctx_loop)
     ex.add_node(loop_node)
-    loop = waitset.WaitSetLoop(loop_node, ex)
+    order = []  # per call of after_wake: the messages taken so far
+    loop = waitset.WaitSetLoop(loop_node, ex, after_wake=lambda: order.append(len(got) + len(got2)))
     # an executor never runs a TakenByLoop subscription
     assert not ex.can_execute(sub)
 
@@ -95,6 +96,8 @@ def test_the_loop_takes_raw_messages_services_timers_and_rebuilds(two_contexts):
     assert ticks and loop.serviced >= len(ticks)   # the timer ran through the executor
     assert loop.rebuilds == 1
     assert loop.wakes >= 40 and loop.checks > 0
+    # after_wake: once per wake, after that wake's callbacks (the last call saw every message taken)
+    assert loop.wakes == len(order) and order == sorted(order) and order[-1] == len(got) + len(got2)
 
 
 def test_ready_check_sees_a_due_timer(two_contexts):

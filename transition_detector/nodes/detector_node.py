@@ -20,6 +20,11 @@ SingleThreadedExecutor.  What each costs: docs/BENCHMARKS.md.
 What is published is built once, at configure, as wire bytes (one per mode and
 per pair of modes) and reused: a transition costs its three ``publish(bytes)``
 (``reuse_messages:=false`` builds rclpy messages each time, for the benchmark).
+Under the wait-set loop the step does not publish: it queues what it would
+publish (``outbox``) and the loop publishes it, in the same order, right after
+the wake that ran the step, before it waits again (``flush_outbox``); the three
+publishes to a subscriber in another process cost 0.3-0.8 ms, the step itself
+tens of µs (docs/BENCHMARKS.md).  The other loops publish inside the step.
 
 Debug outputs, off by default: ``debug_every_sample`` publishes a
 TransitionEvent for every processed sample, stamped with that sample (start
@@ -103,6 +108,9 @@ from transition_detector.nodes.common import (DIAG, DIAGNOSTICS_TOPIC, EVENTS, J
                                               Params, StampGaps, diagnostic_array, fail, run_node)
 
 _PENDING_MAX = 1000    # joint samples waiting for their loads, at most
+#: under the wait-set loop a step queues what it publishes and the loop publishes it right after the wake, before
+#: it waits again (False: published inside the step, as before; an A/B switch for bench_latency)
+DEFER_PUBLISH = True
 _PACE = 60             # stamps may advance this much faster than the wall clock (replays up to 50x)
 _JUMP_SLACK_S = 1.0    # ... plus this much
 _HOLD_MAX = 20_000     # samples of a new time base held aside, at most
@@ -150,6 +158,10 @@ class DetectorNode(LifecycleNode):
         self._window_start = time.monotonic()
         self.proc_us: list[float] = []
         self.processed = 0
+        # defer_publish (set by the wait-set loop, which calls flush_outbox() after each wake): a step only
+        # queues (source, target, sensor ns) of what it would publish; flush_outbox() publishes it
+        self.outbox: list = []
+        self.defer_publish = False
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAG)
         self.create_timer(1.0, self._diagnostics)
         # the pinned rclpy raises RCLError out of the executor on an invalid lifecycle
@@ -334,6 +346,7 @@ class DetectorNode(LifecycleNode):
     def _release(self) -> None:
         """Undo on_configure: no subscription, publisher or detector is left."""
         self.active = False
+        self.outbox.clear()
         for s in self._subs:
             self.destroy_subscription(s)
         self._subs = []
@@ -455,14 +468,35 @@ class DetectorNode(LifecycleNode):
                     self._publish_transition(tr, ns)
             elif self.debug_every_sample and self.active:
                 mode = self.det.mode
-                self.tr_pub.publish(conv.stamp_wire(self._tr_wire[(mode, mode)], ns))
+                if self.defer_publish:
+                    self.outbox.append((mode, mode, ns))
+                else:
+                    self.tr_pub.publish(conv.stamp_wire(self._tr_wire[(mode, mode)], ns))
 
     def _publish_transition(self, tr, ns: int) -> None:
+        if self.defer_publish and self.reuse_messages:  # flush_outbox() publishes it right after the step
+            self.outbox.append((tr.source, tr.target, ns))
+            return
         if self.reuse_messages:
             self.tr_pub.publish(conv.stamp_wire(self._tr_wire[(tr.source, tr.target)], ns))
         else:
             self.tr_pub.publish(mb.transition_to_msg(tr, ns))
         self._publish_mode(tr.target)
+
+    def flush_outbox(self) -> None:
+        """Publish what the steps queued (``defer_publish``), in order, exactly as a step would have: per
+        transition its TransitionEvent, mode and mode_id; per debug sample (source = target) its
+        TransitionEvent.  The wait-set loop calls this after each wake, before it waits again."""
+        out = self.outbox
+        if not out:
+            return
+        tr_wire, stamp, tr = self._tr_wire, conv.stamp_wire, self.tr_pub.publish
+        for source, target, ns in out:
+            tr(stamp(tr_wire[(source, target)], ns))
+            if source != target:
+                self.mode_pub.publish(self._mode_wire[target])
+                self.mode_id_pub.publish(self._mode_id_wire[target])
+        out.clear()
 
     # -- /diagnostics ------------------------------------------------------------
     def diagnostic_values(self) -> tuple[bytes, str, dict]:
@@ -535,7 +569,8 @@ def _run(node: DetectorNode) -> int | None:
             return fail("detector", node.config_error or "configure failed")
         node.trigger_activate()
     if kind == "waitset":
-        loop = waitset.WaitSetLoop(node, executor)
+        node.defer_publish = DEFER_PUBLISH
+        loop = waitset.WaitSetLoop(node, executor, after_wake=node.flush_outbox if DEFER_PUBLISH else None)
         try:
             loop.run()
         finally:  # also on the signal's KeyboardInterrupt: the moment the loop stopped, in the log

@@ -19,6 +19,8 @@ How :class:`WaitSetLoop` divides the work:
   most 32 at a time); the QoS event handlers are serviced that way once a second.  The
   wait on the sensor topics never sleeps past the next check, so an idle node still answers its services
   within ``housekeeping_s``;
+* ``after_wake`` (optional) is called after each wake's callbacks, before the next wait: the detector node
+  publishes there what its steps queued;
 * a callback that adds or destroys a taken subscription (a lifecycle cleanup/configure) makes the loop
   rebuild its wait set before it waits again.
 
@@ -75,13 +77,14 @@ class WaitSetLoop:
     after the node's subscriptions, services or timers changed).
     """
 
-    def __init__(self, node, executor: Executor, housekeeping_s: float = 0.05) -> None:
+    def __init__(self, node, executor: Executor, housekeeping_s: float = 0.05, after_wake=None) -> None:
         if not AVAILABLE:
             raise RuntimeError("this rclpy has no WaitSet / take_message in its implementation module")
         self.node = node
         self.executor = executor
         self.context = node.context
         self.housekeeping_ns = int(housekeeping_s * 1e9)
+        self.after_wake = after_wake
         self.wakes = self.checks = self.serviced = self.rebuilds = 0
         self._stop = False
 
@@ -150,6 +153,7 @@ class WaitSetLoop:
         next_waitables = 0
         timeout = hk
         wakes = 0
+        after = self.after_wake
         while True:
             clear()
             for h in handles:
@@ -164,6 +168,8 @@ class WaitSetLoop:
                     if got is not None:
                         callback(got[0])
                 i += 1
+            if after is not None:
+                after()
             now = mono()
             timeout = next_check - now
             if timeout > 0:
