@@ -39,8 +39,10 @@ joint-state sample the recorder logged after the label message.
 
 from __future__ import annotations
 
+import heapq
 import math
 import os
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,11 +54,11 @@ from msg_bridge.decode import joint_state_to_thighs, transition_event_fields, tr
 
 from .errors import RecordingError
 from .modes import Mode
-from .pairing import LOAD_MAX_AGE_S, pair_loads
+from .pairing import LOAD_MAX_AGE_S, pair_loads, stamp_s
 from .recording import Recording
 
 __all__ = ["BagContents", "BagWriter", "read_bag", "bag_to_recording", "is_bag", "LiveTransition", "compare_live",
-           "live_detections",
+           "compare_stamps", "live_detections", "BagStream", "NotStreamable",
            "JOINT_TOPIC", "LOAD_TOPICS", "TRUTH_TOPIC", "MODE_TOPIC", "TRANSITION_TOPIC", "DIAGNOSTICS_TOPIC"]
 
 
@@ -113,6 +115,7 @@ _MAGIC = b"\x89MCAP0\r\n"
 _HEADER, _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _DATA_END = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x0F
 _KNOWN_OPS = frozenset(range(0x01, 0x10))
 _MAX_CHUNK = 1 << 31  # larger uncompressed sizes are taken as corruption, never allocated
+_RELEASE_BYTES = 16 << 20  # read pages of the map handed back this often
 
 
 class _Cut(Exception):
@@ -249,6 +252,7 @@ class _File:
                     raise _Cut
                 yield from self.chunk(b, o, body, nxt)
                 self.safe = nxt
+                self._release(nxt)
             elif op in (_DATA_END, _FOOTER) and top:
                 self.stop = o
                 return
@@ -294,11 +298,26 @@ class _File:
                 self.out.truncated.append(self.path.name)
                 return
             with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+                self.mm, self.released = mm, 0
                 b = memoryview(mm)
                 try:
                     yield from self._read(mm, b, size)
                 finally:
                     b.release()
+
+    def _release(self, upto: int) -> None:
+        """Unmap the pages before ``upto`` (read; they stay in the page cache and fault back in if read again),
+        every :data:`_RELEASE_BYTES`: a long file read through the map stays out of this process's RSS."""
+        import mmap
+
+        end = upto - upto % mmap.PAGESIZE
+        if end - self.released < _RELEASE_BYTES:
+            return
+        try:
+            self.mm.madvise(mmap.MADV_DONTNEED, self.released, end - self.released)
+        except (AttributeError, OSError, ValueError):  # no madvise here: only the RSS grows
+            pass
+        self.released = end
 
     def _read(self, mm, b, size: int):
         if bytes(b[:8]) != _MAGIC:
@@ -416,6 +435,42 @@ def _stream(path: Path, out: BagContents):
     yield from _File(path, out).read()
 
 
+def _joint(out: BagContents, m):
+    """``(stamp ns, thigh left, thigh right)`` of a joint-state message, or None (counted in ``out``)."""
+    try:
+        return joint_state_to_thighs(m)
+    except ValueError:
+        out.bad_joint_msgs += 1
+    except (AttributeError, TypeError):  # decoded with a damaged schema: counted
+        out.count_bad(JOINT_TOPIC)
+    return None
+
+
+def _load(out: BagContents, topic: str, m):
+    """``(stamp ns, load N)`` of a wrench message, or None (counted in ``out``)."""
+    try:
+        return wrench_to_load(m)
+    except (AttributeError, TypeError, ValueError):  # decoded with a damaged schema: counted
+        out.count_bad(topic)
+    return None
+
+
+def _label(m) -> Mode | None:
+    """The mode a ``std_msgs/String`` names, or None (an unknown label is ignored, as ever)."""
+    try:
+        return Mode.from_label(m.data)
+    except (AttributeError, TypeError, ValueError):
+        return None
+
+
+def _live_transition(out: BagContents, m, log_ns: int) -> LiveTransition | None:
+    try:
+        return LiveTransition(*transition_event_fields(m), log_ns)
+    except (AttributeError, TypeError, ValueError):
+        out.count_bad(TRANSITION_TOPIC)
+    return None
+
+
 def read_bag(path: str | Path) -> BagContents:
     """Everything the package's topics carry in one recording (see module doc)."""
     p = Path(path)
@@ -429,37 +484,25 @@ def read_bag(path: str | Path) -> BagContents:
         for topic, log_ns, m in _stream(f, out):
             out.topics[topic] = out.topics.get(topic, 0) + 1
             if topic == JOINT_TOPIC:
-                try:
-                    ns, a, b = joint_state_to_thighs(m)
-                except ValueError:
-                    out.bad_joint_msgs += 1
-                    continue
-                except (AttributeError, TypeError):  # decoded with a damaged schema: counted
-                    out.count_bad(topic)
-                    continue
-                jn.append(ns)
-                jl.append(log_ns)
-                th.append((a, b))
+                j = _joint(out, m)
+                if j is not None:
+                    jn.append(j[0])
+                    jl.append(log_ns)
+                    th.append((j[1], j[2]))
             elif topic in LOAD_TOPICS:
-                side = LOAD_TOPICS.index(topic)
-                try:
-                    ns, v = wrench_to_load(m)
-                except (AttributeError, TypeError, ValueError):  # decoded with a damaged schema: counted
-                    out.count_bad(topic)
-                    continue
-                ln[side].append(ns)
-                lv[side].append(v)
+                x = _load(out, topic, m)
+                if x is not None:
+                    side = LOAD_TOPICS.index(topic)
+                    ln[side].append(x[0])
+                    lv[side].append(x[1])
             elif topic in (TRUTH_TOPIC, MODE_TOPIC):
-                try:
-                    mode = Mode.from_label(m.data)
-                except (AttributeError, TypeError, ValueError):
-                    continue
-                (out.truth if topic == TRUTH_TOPIC else out.live_modes).append((log_ns, mode))
+                mode = _label(m)
+                if mode is not None:
+                    (out.truth if topic == TRUTH_TOPIC else out.live_modes).append((log_ns, mode))
             elif topic == TRANSITION_TOPIC:
-                try:
-                    out.live_transitions.append(LiveTransition(*transition_event_fields(m), log_ns))
-                except (AttributeError, TypeError, ValueError):
-                    out.count_bad(topic)
+                lt = _live_transition(out, m, log_ns)
+                if lt is not None:
+                    out.live_transitions.append(lt)
     out.joint_ns = np.asarray(jn, dtype=np.int64)
     out.joint_log_ns = np.asarray(jl, dtype=np.int64)
     out.thigh_deg = np.asarray(th, dtype=float).reshape(-1, 2)
@@ -511,7 +554,12 @@ def compare_live(rec: Recording, offline: list) -> dict:
     the same transitions at the same sample stamps, or the first difference."""
     stamps = rec.meta["stamps_ns"]
     off = [(int(stamps[int(np.searchsorted(rec.t_s, t.t_s))]), t.name) for t in offline]
-    live = [(int(a), b) for a, b in rec.meta.get("live_transitions", [])]
+    return compare_stamps(off, rec.meta.get("live_transitions", []))
+
+
+def compare_stamps(off: list, live: list) -> dict:
+    """:func:`compare_live` on ``(stamp ns, name)`` pairs: the replay's against the live output's."""
+    live = [(int(a), b) for a, b in live]
     first = None
     for i in range(max(len(off), len(live))):
         a = off[i] if i < len(off) else None
@@ -524,17 +572,200 @@ def compare_live(rec: Recording, offline: list) -> dict:
 
 def live_detections(rec: Recording) -> tuple[list, np.ndarray]:
     """The live transitions as detections on ``rec``'s time base, and the mode they imply per sample."""
-    from .modes import Transition
-
     t0 = rec.meta["t0_ns"]
     out = []
     mode = np.full(len(rec), int(Mode.WALK), dtype=np.int8)
     for ns, name in rec.meta.get("live_transitions", []):
-        src, dst = transition_name_labels(name)
-        t = (ns - t0) * 1e-9
-        out.append(Transition(Mode.from_label(src), Mode.from_label(dst), t, "", "", math.nan, math.nan))
-        mode[int(np.searchsorted(rec.t_s, t)):] = int(Mode.from_label(dst))
+        tr = _live_detection(name, (ns - t0) * 1e-9)
+        out.append(tr)
+        mode[int(np.searchsorted(rec.t_s, tr.t_s)):] = int(tr.target)
     return out, mode
+
+
+def _live_detection(name: str, t_s: float):
+    """A live transition as a detection at ``t_s`` on the recording's time."""
+    from .modes import Transition
+
+    src, dst = transition_name_labels(name)
+    return Transition(Mode.from_label(src), Mode.from_label(dst), t_s, "", "", math.nan, math.nan)
+
+
+# -- streaming -----------------------------------------------------------------
+
+class NotStreamable(Exception):
+    """The bag's order is one :class:`BagStream` cannot vouch for (the reason is the message): read it whole
+    (:func:`read_bag` + :func:`bag_to_recording`) instead."""
+
+
+class BagStream:
+    """A bag's samples one at a time, exactly as :func:`bag_to_recording` and
+    :func:`~transition_detector.evaluation.replay` see them, in memory bounded by ``hold_s``.
+
+    Iterating yields, per sample kept, ``(stamp s, thigh left, thigh right, load left, load right, label,
+    t_s, stamp ns, live mode, live detections due)`` (the rows of
+    :func:`~transition_detector.evaluation.evaluate_rows`); :attr:`meta` is then ``bag_to_recording``'s
+    ``meta`` without ``stamps_ns``, :meth:`live_tail` the live detections after the last sample.
+
+    A joint sample is held until ``hold_s`` of receive time has passed after it (or ``hold_max`` samples
+    wait), so loads, labels and live output that arrive late still reach it.  The whole-bag rules are
+    sorts and searches; a bag whose order they would change after a sample was let go (a joint stamp older
+    than one let go, a load stamped at or before it, a label or live transition that belongs to it, labels
+    that start after it), or one ``bag_to_recording`` refuses, raises :class:`NotStreamable`."""
+
+    def __init__(self, path: str | Path, load_max_age_s: float = LOAD_MAX_AGE_S, hold_s: float = 1.0,
+                 hold_max: int = 20000) -> None:
+        self.path = Path(path)
+        self.name = self.path.name
+        self.max_age = int(load_max_age_s * 1e9)
+        self.hold_ns, self.hold_max = int(hold_s * 1e9), hold_max
+        self.out = BagContents(path=self.path)   # the counters; no per-sample arrays
+        self.meta: dict | None = None
+        self.joints: list = []                   # heap of held (stamp, seq, log, thigh l, thigh r)
+        self.loads: tuple[list, list] = ([], [])  # heaps of (stamp, seq, N) not yet paired
+        self.cur: list = [None, None]            # per foot the latest load at or before the last sample
+        self.n_loads = [0, 0]
+        self.n_joints = self.seq = self.stale = 0
+        self.max_log = -math.inf
+        self.last_ns = self.t0 = None            # stamp of the last sample let go; of the first kept
+        self.floor_ns = -math.inf                # loads paired early (hold_max) reach up to this stamp
+        self.last_log = -math.inf                # receive time of the last kept sample
+        self.prev_t, self.run_ns = math.nan, 0
+        self.label = None                        # the label of the last kept sample
+        self.first_truth: Mode | None = None
+        self.truths: deque = deque()             # (log, mode) not yet reached
+        self.last_truth_log = -math.inf
+        self.live_mode = int(Mode.WALK)
+        self.live: deque = deque()               # (stamp, name) not yet reached
+        self.last_live_ns = -math.inf
+
+    def __iter__(self):
+        if not self.path.exists():
+            raise RecordingError(f"{self.path}: no such bag")
+        out, joints, hold = self.out, self.joints, self.hold_ns
+        for f in _mcap_files(self.path):
+            for topic, log_ns, m in _stream(f, out):
+                out.topics[topic] = out.topics.get(topic, 0) + 1
+                if log_ns > self.max_log:
+                    self.max_log = log_ns
+                self._message(topic, log_ns, m)
+                while joints and (self.max_log - joints[0][2] > hold or len(joints) > self.hold_max):
+                    row = self._let_go(heapq.heappop(joints))
+                    if row is not None:
+                        yield row
+        while joints:
+            row = self._let_go(heapq.heappop(joints))
+            if row is not None:
+                yield row
+        self._finish()
+
+    def _message(self, topic: str, log_ns: int, m) -> None:
+        out = self.out
+        if topic == JOINT_TOPIC:
+            j = _joint(out, m)
+            if j is not None:
+                if (self.last_ns is not None and j[0] < self.last_ns) or j[0] < self.floor_ns:
+                    raise NotStreamable(f"a joint sample stamped {j[0]} arrived after later ones were replayed")
+                self.n_joints += 1
+                self.seq += 1
+                heapq.heappush(self.joints, (j[0], self.seq, log_ns, j[1], j[2]))
+        elif topic in LOAD_TOPICS:
+            x = _load(out, topic, m)
+            if x is not None:
+                self._load(LOAD_TOPICS.index(topic), x[0], x[1])
+        elif topic == TRUTH_TOPIC:
+            mode = _label(m)
+            if mode is not None:
+                self._truth(log_ns, mode)
+        elif topic == TRANSITION_TOPIC:
+            lt = _live_transition(out, m, log_ns)
+            if lt is not None:
+                self._live(lt)
+
+    def _load(self, side: int, ns: int, value: float) -> None:
+        if self.last_ns is not None and ns <= self.last_ns:
+            raise NotStreamable(f"a load stamped {ns} arrived after the sample stamped {self.last_ns} was replayed")
+        self.n_loads[side] += 1
+        self.seq += 1
+        h = self.loads[side]
+        heapq.heappush(h, (ns, self.seq, value))
+        while len(h) > self.hold_max and (not self.joints or h[0][0] <= self.joints[0][0]):
+            self._take(side, heapq.heappop(h))  # no joint samples: pair early, refuse older joints later
+            self.floor_ns = max(self.floor_ns, self.cur[side][0])
+
+    def _take(self, side: int, x: tuple) -> None:
+        """``x`` becomes the foot's load unless one stamped later already is (the stable sort's rule)."""
+        cur = self.cur[side]
+        if cur is None or x[0] >= cur[0]:
+            self.cur[side] = x
+
+    def _truth(self, log_ns: int, mode: Mode) -> None:
+        if self.first_truth is None:
+            if self.t0 is not None:
+                raise NotStreamable("the ground truth starts after samples were replayed unlabelled")
+            self.first_truth = self.label = mode  # the first label holds from the first sample on
+            return
+        if log_ns < self.last_truth_log or (self.t0 is not None and log_ns <= self.last_log):
+            raise NotStreamable("a ground-truth label arrived out of order")
+        self.last_truth_log = log_ns
+        self.truths.append((log_ns, mode))
+
+    def _live(self, lt: LiveTransition) -> None:
+        self.out.live_transitions.append(lt)
+        ns = lt.stamp_ns
+        if ns < self.last_live_ns or (self.t0 is not None and (ns - self.t0) * 1e-9 <= self.prev_t):
+            raise NotStreamable("a live transition arrived out of order")
+        self.last_live_ns = ns
+        self.live.append((ns, lt.name))
+
+    def _let_go(self, item: tuple):
+        """The row of the held sample ``item`` (the next in stamp order), or None when it is not kept."""
+        ns, _, log_ns, a, b = item
+        dup = ns == self.last_ns
+        self.last_ns = ns
+        ok = True
+        for side in (0, 1):
+            h = self.loads[side]
+            while h and h[0][0] <= ns:
+                self._take(side, heapq.heappop(h))
+            cur = self.cur[side]
+            ok = ok and cur is not None and ns - cur[0] <= self.max_age
+        if dup or not ok:
+            self.stale += 1
+            return None
+        if self.t0 is None:
+            self.t0 = ns
+        if log_ns < self.last_log:
+            raise NotStreamable("joint samples received out of stamp order")
+        self.last_log = log_ns
+        while self.truths and self.truths[0][0] <= log_ns:
+            self.label = self.truths.popleft()[1]
+        t = (ns - self.t0) * 1e-9
+        if t != self.prev_t:  # evaluation.replay's transition stamp: the first sample at this time
+            self.prev_t, self.run_ns = t, ns
+        due = ()
+        live = self.live
+        if live and (live[0][0] - self.t0) * 1e-9 <= t:  # live_detections' rule: from the first sample at or after
+            due = []
+            while live and (live[0][0] - self.t0) * 1e-9 <= t:
+                lns, name = live.popleft()
+                due.append(_live_detection(name, (lns - self.t0) * 1e-9))
+                self.live_mode = int(due[-1].target)
+        return (stamp_s(ns), a, b, self.cur[0][2], self.cur[1][2],
+                None if self.label is None else int(self.label), t, self.run_ns, self.live_mode, due)
+
+    def live_tail(self) -> list:
+        """The live detections after the last sample (after iterating)."""
+        return [_live_detection(name, (ns - self.t0) * 1e-9) for ns, name in self.live]
+
+    def _finish(self) -> None:
+        out = self.out
+        if not self.n_joints or not all(self.n_loads) or self.t0 is None:
+            raise NotStreamable("no sample to replay: bag_to_recording says why")
+        self.meta = {"source": "rosbag2", "t0_ns": self.t0, "skipped_stale_load": self.stale,
+                     "truncated": list(out.truncated), "skipped": list(out.skipped),
+                     "bad_messages": dict(out.bad_messages),
+                     "live_recorded": TRANSITION_TOPIC in out.topics or MODE_TOPIC in out.topics,
+                     "live_transitions": [(x.stamp_ns, x.name) for x in out.live_transitions]}
 
 
 # -- writing -------------------------------------------------------------------

@@ -14,7 +14,8 @@ the same run.  Sections (each a key of the JSON):
   C batch loop, of ``Detector.update`` on the same samples, and of C called per sample through ctypes;
 * ``scaling``      - cost against sample rate (200 Hz - 2 kHz: one step, replay), against recording length
   (streamed replay and streamed ``evaluate``, 10 min - 10 h, each in a fresh process: time and peak RSS;
-  the whole-recording replay beside it), and ``evaluate`` on one process against every core;
+  the whole-recording replay beside it; ``evaluate FILE`` on a long CSV, streamed and read whole), and
+  ``evaluate`` on one process against every core;
 * ``ros``          - a separate publisher process at 1, 2 and 5 kHz into the
   detector node, latency to a third process, drops, CPU, per executor.
 
@@ -366,6 +367,115 @@ def bench_by_length(lengths_s, materialised_s, progress=print) -> list:
     return out
 
 
+def write_long_csv(path: str | Path, seconds: float, rate_hz: float = 1000.0) -> int:
+    """:func:`synthetic_stream` written row by row as a recording CSV (``write_csv``'s format, constant
+    memory); returns the number of rows."""
+    from .modes import Mode
+    from .recording import COLUMNS, MODE_COLUMN
+
+    labels = [m.label for m in Mode]
+    n = 0
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(COLUMNS + (MODE_COLUMN,)) + "\n")
+        for t, a, b, c, d, m in synthetic_stream(seconds, rate_hz):
+            fh.write(f"{t:.6f},{a:.4f},{b:.4f},{c:.4f},{d:.4f},{labels[m]}\n")
+            n += 1
+    return n
+
+
+def write_long_bag(root: str | Path, seconds: float, rate_hz: float = 1000.0) -> int:
+    """:func:`synthetic_stream` written as the recorder writes a bag (:class:`~transition_detector.bagio.BagWriter`:
+    joint state, both insoles, the ground truth when it changes; received 0.2 ms after the stamp, a chunk
+    a second); returns the number of samples."""
+    from rosbags.typesys import Stores, get_typestore
+
+    from msg_bridge.contract import JOINT_NAMES, JOINT_TOPIC, LOAD_TOPICS, RAD_PER_DEG, TRUTH_TOPIC
+
+    from .bagio import BagWriter
+    from .modes import Mode
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    T = store.types
+    names = ("builtin_interfaces/msg/Time", "std_msgs/msg/Header", "geometry_msgs/msg/Vector3",
+             "geometry_msgs/msg/Wrench")
+    Time, Header, V3, Wrench = (T[k] for k in names)
+    zero = V3(x=0.0, y=0.0, z=0.0)
+    topics = {JOINT_TOPIC: ("sensor_msgs/msg/JointState", None), TRUTH_TOPIC: ("std_msgs/msg/String", None),
+              **{t: ("geometry_msgs/msg/WrenchStamped", None) for t in LOAD_TOPICS}}
+    Path(root).mkdir(parents=True)
+    bw = BagWriter(Path(root), topics)
+    n, prev = 0, None
+    for t, a, b, c, d, m in synthetic_stream(seconds, rate_hz):
+        ns = 1_000_000_000_000 + int(round(t * 1e9))
+        if m != prev:
+            bw.write(TRUTH_TOPIC, store.serialize_cdr(T["std_msgs/msg/String"](data=Mode(m).label),
+                                                      "std_msgs/msg/String"), ns)
+            prev = m
+        h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="")
+        for topic, load in zip(LOAD_TOPICS, (c, d)):
+            force = V3(x=0.0, y=0.0, z=load)
+            w = T["geometry_msgs/msg/WrenchStamped"](header=h, wrench=Wrench(force=force, torque=zero))
+            bw.write(topic, store.serialize_cdr(w, "geometry_msgs/msg/WrenchStamped"), ns + 100_000)
+        js = T["sensor_msgs/msg/JointState"](header=h, name=list(JOINT_NAMES),
+                                             position=np.array([a * RAD_PER_DEG, b * RAD_PER_DEG]),
+                                             velocity=np.zeros(2), effort=np.zeros(0))
+        bw.write(JOINT_TOPIC, store.serialize_cdr(js, "sensor_msgs/msg/JointState"), ns + 200_000)
+        n += 1
+        if n % int(rate_hz) == 0:
+            bw.flush()
+    bw.close()
+    return n
+
+
+def _file_child(how: str, path: str) -> dict:
+    """In a fresh process: ``evaluate PATH`` (:func:`~transition_detector.pipeline.evaluate`) streamed or read
+    whole; time, peak RSS and a digest of the JSON it gives."""
+    import hashlib
+
+    from . import bagio, recording  # noqa: F401 - imported before the start figure, as the run needs them
+    from .pipeline import evaluate, evaluation_items
+
+    Detector.from_yaml()
+    items, n, src = evaluation_items([path])
+    rss0 = _peak_rss_mb()
+    t0, c0 = time.perf_counter(), time.process_time()
+    run = evaluate(items, n, src, jobs=1, stream=how == "streamed")
+    res = {"how": how, "streamed": run.streamed, "wall_s": time.perf_counter() - t0,
+           "cpu_s": time.process_time() - c0, "rss_at_start_mb": rss0, "peak_rss_mb": _peak_rss_mb()}
+    d = run.to_dict()
+    res.update(samples=d["per_recording"][0]["samples"], labelled=d["total"]["labelled"],
+               detected=d["total"]["detected"], false=d["total"]["false"],
+               json_sha256=hashlib.sha256(json.dumps(d).encode()).hexdigest())
+    return res
+
+
+def bench_evaluate_files(lengths_s=(3600.0, 14400.0), rate_hz: float = 1000.0, progress=print,
+                         kind: str = "csv") -> list:
+    """``evaluate FILE`` on a generated CSV (``kind="csv"``) or bag (``"bag"``) of each length (written to a
+    temporary folder, then deleted), streamed and read whole, each in a fresh process
+    (``python -m transition_detector.benchmark file streamed|whole PATH``): time, peak RSS (``VmHWM``),
+    and whether both gave the very same JSON."""
+    out = []
+    for secs in lengths_s:
+        with tempfile.TemporaryDirectory(prefix="td-bench-") as tmp:
+            path = Path(tmp) / (f"long_{secs:g}s.csv" if kind == "csv" else f"long_{secs:g}s")
+            progress(f"  writing a {secs / 60:g} min {kind} at {rate_hz:g} Hz ...")
+            rows = (write_long_csv if kind == "csv" else write_long_bag)(path, secs, rate_hz)
+            size = sum(f.stat().st_size for f in ([path] if kind == "csv" else path.rglob("*.mcap")))
+            row = {"kind": kind, "recording_s": secs, "rate_hz": rate_hz, "rows": rows, "file_mb": size / 2**20}
+            for how in ("streamed", "whole"):
+                progress(f"  evaluate {path.name} ({how}) ...")
+                p = subprocess.run([sys.executable, "-m", "transition_detector.benchmark", "file", how, str(path)],
+                                   capture_output=True, text=True, timeout=7200)
+                row[how] = json.loads(p.stdout) if p.returncode == 0 else {"error": p.stderr[-300:]}
+        s, w = row["streamed"], row["whole"]
+        if "error" not in s and "error" not in w:
+            row["identical_json"] = s["json_sha256"] == w["json_sha256"]
+            row["rss_ratio_whole_to_streamed"] = w["peak_rss_mb"] / s["peak_rss_mb"]
+        out.append(row)
+    return out
+
+
 def bench_evaluate_jobs(subjects: int) -> dict:
     """``evaluate --synthetic N`` on one process and on every core: wall time, identical results."""
     from .pipeline import evaluate, evaluation_items
@@ -389,6 +499,11 @@ def bench_scaling(config, quick: bool, progress=print) -> dict:
     progress("scaling: cost against recording length ...")
     lengths = (30.0, 120.0) if quick else (600.0, 3600.0, 36000.0)
     out["by_length"] = bench_by_length(lengths, (120.0,) if quick else (600.0, 3600.0), progress)
+    progress("scaling: evaluate FILE on a long CSV, streamed and read whole ...")
+    # 1 h of CSV and 2 min of bag here (~2 min in all, 1 GB read whole); docs/BENCHMARKS.md's 4 h CSV and
+    # 10 min bag are bench_evaluate_files((3600.0, 14400.0)) and bench_evaluate_files((600.0,), kind="bag")
+    out["evaluate_file"] = (bench_evaluate_files((120.0,) if quick else (3600.0,), progress=progress)
+                            + bench_evaluate_files((30.0,) if quick else (120.0,), progress=progress, kind="bag"))
     progress("scaling: evaluate on one process and on every core ...")
     out["evaluate_jobs"] = bench_evaluate_jobs(4 if quick else 12)
     return out
@@ -433,6 +548,10 @@ def write_json(res: dict, path: str) -> None:
 
 
 if __name__ == "__main__":  # the scaling runs' child: python -m transition_detector.benchmark stream KIND SECONDS
+    if sys.argv[1:2] == ["file"] and len(sys.argv) == 4 and sys.argv[2] in ("streamed", "whole"):
+        print(json.dumps(_file_child(sys.argv[2], sys.argv[3])))
+        sys.exit(0)
     if sys.argv[1:2] != ["stream"] or len(sys.argv) != 4:
-        sys.exit("usage: python -m transition_detector.benchmark stream replay|evaluate|materialised SECONDS")
+        sys.exit("usage: python -m transition_detector.benchmark stream replay|evaluate|materialised SECONDS\n"
+                 "       python -m transition_detector.benchmark file streamed|whole PATH")
     print(json.dumps(_stream_child(sys.argv[2], float(sys.argv[3]))))

@@ -28,7 +28,7 @@ from .pairing import stamp_s
 from .recording import LabelChange, Recording
 
 __all__ = ["Replay", "replay", "Score", "score", "merge_scores", "DEFAULT_WINDOW", "write_json_atomic",
-           "StreamScore", "evaluate_stream", "replay_stream"]
+           "StreamScore", "evaluate_stream", "replay_stream", "StreamedReplay", "evaluate_rows", "steady_sum"]
 
 #: Default tolerance (s before, s after) around a labelled change.
 DEFAULT_WINDOW = (1.0, 1.5)
@@ -212,7 +212,7 @@ def score(
         in_window |= (t >= c.t_s - before) & (t <= c.t_s + after)
     dur = rec.duration_s
     dt = np.diff(t, append=t[-1]) if len(t) else np.zeros(0)
-    steady_s = float(dt[~in_window].sum())
+    steady_s = steady_sum(dt, ~in_window)
     s = Score((before, after), per, duration_s=dur, steady_s=steady_s, recordings=1, missed=missed,
               false_list=false_list)
     if rec.mode is not None and detected_mode is not None:
@@ -220,6 +220,43 @@ def score(
         s.steady_samples = int(steady.sum())
         s.steady_correct = int((detected_mode[steady] == rec.mode[steady]).sum())
     return s
+
+
+#: samples per block of the steady-state sum (:func:`steady_sum`)
+STEADY_BLOCK = 4096
+
+
+def steady_sum(dt: np.ndarray, steady: np.ndarray) -> float:
+    """The steady-state time: ``dt`` summed where ``steady``, the same way in :func:`score` and in
+    :class:`StreamScore`, so both give the very same float: per block of :data:`STEADY_BLOCK` samples (by
+    sample index) the exactly rounded sum (``math.fsum``, order-free), then the exactly rounded sum of those."""
+    return math.fsum(math.fsum(dt[i:i + STEADY_BLOCK][steady[i:i + STEADY_BLOCK]].tolist())
+                     for i in range(0, len(dt), STEADY_BLOCK))
+
+
+class _ExactSum:
+    """A running sum kept exact (Shewchuk's non-overlapping partials, as ``math.fsum`` keeps them);
+    :meth:`value` is ``math.fsum`` of everything added."""
+
+    def __init__(self) -> None:
+        self.partials: list[float] = []
+
+    def add(self, x: float) -> None:
+        partials = self.partials
+        i = 0
+        for y in partials:
+            if abs(x) < abs(y):
+                x, y = y, x
+            hi = x + y
+            lo = y - (hi - x)
+            if lo:
+                partials[i] = lo
+                i += 1
+            x = hi
+        partials[i:] = [x]
+
+    def value(self) -> float:
+        return math.fsum(self.partials)
 
 
 def merge_scores(scores: Iterable[Score]) -> Score:
@@ -247,11 +284,13 @@ def merge_scores(scores: Iterable[Score]) -> Score:
 class StreamScore:
     """:func:`score` computed on the fly, in memory bounded by the tolerance window: feed every sample with
     :meth:`add` (its stamp, its label, the detected mode after it, the transition it caused or None), then
-    :meth:`finish` gives the same :class:`Score` as :func:`score` on the whole recording (steady-state time
-    summed in sample order instead of numpy's pairwise order: equal to rounding).
+    :meth:`finish` gives the same :class:`Score` as :func:`score` on the whole recording, float for float
+    (the steady-state time by :func:`steady_sum`'s blocks; the same key order).
 
     A labelled change is matched once the stream is ``after`` past it; a detection is final once the stream is
-    ``before + after`` past it; a sample's steady-state share once the stream is ``before`` past it."""
+    ``before + after`` past it; a sample's steady-state share once the stream is ``before`` past it.
+    Detections that fall between samples (a bag's live output) go in with :meth:`add_detection`, in time
+    order, before the first sample at or after them."""
 
     def __init__(self, window: tuple[float, float] = DEFAULT_WINDOW, name: str = "stream") -> None:
         self.before, self.after = float(window[0]), float(window[1])
@@ -261,11 +300,19 @@ class StreamScore:
         self.out = Score((self.before, self.after), {t.name: TransitionScore() for t in TRANSITIONS}, recordings=1)
         self.labels: deque = deque()      # labelled changes not yet matched
         self.dets: deque = deque()        # [transition, used] not yet final, in time order
-        self.samples: deque = deque()     # [t, correct, in_window] whose steady-state share is not final
+        self.samples: deque = deque()     # [dt, correct, in_window, t] whose steady-state share is not final
+        self.label_keys: list[str] = []   # names of the labelled changes, in order (the key order of score())
         self.prev_label = None
         self.last_change = -math.inf
         self.t_first = self.t_last = None
         self.labelled = True
+        self.block: list[float] = []      # steady dt of the current block of STEADY_BLOCK samples
+        self.in_block = 0
+        self.steady = _ExactSum()         # the blocks' sums
+
+    def add_detection(self, detection: Transition) -> None:
+        """A detection not caused by a sample of the stream (call before the first sample at or after it)."""
+        self.dets.append([detection, False])
 
     def add(self, t: float, label, mode: int, detection: Transition | None) -> None:
         """One sample: stamp ``t`` (s), ground-truth ``label`` (a mode or None), detected ``mode``, ``detection``."""
@@ -292,6 +339,7 @@ class StreamScore:
 
     def _change(self, c: LabelChange) -> None:
         self.out.per.setdefault(c.name, TransitionScore()).labelled += 1
+        self.label_keys.append(c.name)
         self.labels.append(c)
         self.last_change = c.t_s
         lo = c.t_s - self.before
@@ -323,9 +371,17 @@ class StreamScore:
     def _steady(self, smp: list) -> None:
         dt, correct, in_window, _ = smp
         if not in_window:
-            self.out.steady_s += dt
+            self.block.append(dt)
             self.out.steady_samples += 1
             self.out.steady_correct += int(correct)
+        self.in_block += 1
+        if self.in_block == STEADY_BLOCK:
+            self._flush_block()
+
+    def _flush_block(self) -> None:
+        self.steady.add(math.fsum(self.block))
+        self.block.clear()
+        self.in_block = 0
 
     def finish(self) -> Score:
         """The score of everything added (call once, at the end of the stream)."""
@@ -337,10 +393,16 @@ class StreamScore:
             self.samples[-1][0] = 0.0  # the last sample lasts 0 s, as in score()
         while self.samples:
             self._steady(self.samples.popleft())
+        if self.in_block:
+            self._flush_block()
         out = self.out
+        out.steady_s = self.steady.value()
         out.duration_s = (self.t_last - self.t_first) if self.t_first is not None else 0.0
         if not self.labelled:
             out.steady_samples = out.steady_correct = 0
+        # score()'s key order: the six transitions, other labelled changes, then other false detections
+        keys = [t.name for t in TRANSITIONS] + self.label_keys + [f["transition"] for f in out.false_list]
+        out.per = {k: out.per[k] for k in dict.fromkeys(keys)}
         return out
 
 
@@ -366,6 +428,76 @@ def evaluate_stream(rows: Iterable[Sequence], detector: Detector, window: tuple[
         add(row[0], row[5], int(mode), tr)
         n += 1
     return sc.finish(), n
+
+
+@dataclass
+class StreamedReplay:
+    """What :func:`evaluate_rows` made of a stream: its :class:`Score`, the transitions (on the recording's
+    time), per transition the stamp its row carried (``row[7]``, None without one), the number of samples,
+    the detector's rejections, whether ``other`` made the very same events (None: no other), and the score of
+    the live output the rows carry (None without)."""
+
+    score: Score
+    transitions: list[Transition]
+    stamps: list
+    samples: int
+    rejected: dict
+    same_as_other: bool | None = None
+    live_score: Score | None = None
+
+
+def evaluate_rows(rows: Iterable[Sequence], detector: Detector, window: tuple[float, float] = DEFAULT_WINDOW,
+                  name: str = "stream", other: Detector | None = None, live_tail=None) -> StreamedReplay:
+    """:func:`replay` (with ``other`` too) and :func:`score` of a recording read row by row, nothing per
+    sample kept: the same transitions, score and comparison as on the whole recording.
+
+    Each row is ``(t_s, thigh_left, thigh_right, load_left, load_right, label, t_rec)``: the detectors run
+    on ``t_s``, transitions and scores are on ``t_rec`` (a bag's time from its first sample: ``replay``'s
+    rule; a CSV's own ``t_s``).  With ``live_tail`` (a callable returning the live detections after the
+    last sample) each row also carries ``stamp_ns, live_mode, live_detections`` (those due at this sample),
+    and the live output is scored beside."""
+    detector.reset()
+    if other is not None:
+        other.reset()
+    sc = StreamScore(window, name)
+    live = StreamScore(window, name) if live_tail is not None else None
+    found: list = []
+    stamps: list = []
+    same = True
+    n = 0
+    update, add = detector.update, sc.add
+    for row in rows:
+        t = row[6]
+        tr = update(row[0], row[1], row[2], row[3], row[4])
+        mode = int(detector.mode)
+        if tr is not None:
+            if tr.t_s != t:
+                tr = tr._replace(t_s=t)
+            found.append(tr)
+            stamps.append(row[7] if len(row) > 7 else None)
+        add(t, row[5], mode, tr)
+        if other is not None and same:
+            same = _same_step(other, row, t, tr, mode)
+        if live is not None:
+            for d in row[9]:
+                live.add_detection(d)
+            live.add(t, row[5], row[8], None)
+        n += 1
+    if live is not None:
+        for d in live_tail():
+            live.add_detection(d)
+    return StreamedReplay(sc.finish(), found, stamps, n, dict(detector.rejected),
+                          None if other is None else same, live.finish() if live is not None else None)
+
+
+def _same_step(other: Detector, row: Sequence, t: float, tr: Transition | None, mode: int) -> bool:
+    """``other`` on the same sample: the same transition (``replay``'s time rule) and the same mode."""
+    tr2 = other.update(row[0], row[1], row[2], row[3], row[4])
+    if tr2 is not None and tr2.t_s != t:
+        tr2 = tr2._replace(t_s=t)
+    if (tr is None) != (tr2 is None) or (tr is not None and tuple(tr) != tuple(tr2)):
+        return False
+    return int(other.mode) == mode
 
 
 def write_json_atomic(data: dict, path: str | os.PathLike, make_parents: bool = True) -> Path:

@@ -15,7 +15,7 @@ from typing import Callable, Iterable, Sequence
 
 from .errors import TransitionDetectorError
 
-__all__ = ["TrainRun", "train_to_folder", "EvaluationRun", "evaluation_items", "evaluate", "crossval",
+__all__ = ["TrainRun", "train_to_folder", "EvaluationRun", "evaluation_items", "FileItem", "evaluate", "crossval",
            "simulate_to_csv", "OfflineDemo", "offline_demo", "parse_shifts"]
 
 
@@ -188,6 +188,7 @@ class EvaluationRun:
     backend_mismatches: list[str] = field(default_factory=list)
     live_total: object | None = None  # Score of the live output, when the bags hold it
     live_mismatches: list[str] = field(default_factory=list)
+    streamed: list[str] = field(default_factory=list)  # recordings read row by row (not in the JSON: same scores)
 
     @property
     def returncode(self) -> int:
@@ -230,10 +231,9 @@ def _synthetic_loaders(n: int, seed: int, rate: float | None, rom, warmup: int) 
 def evaluation_items(inputs: Sequence[str], synthetic: int | None = None, seed: int = 1000,
                      rate: float | None = None, rom_range=None, warmup: int = 0) -> tuple[list, int, str]:
     """``(loaders, how many, a description)``: ``synthetic`` fresh subjects, else the ``inputs``; each item is
-    a zero-argument callable returning its recording (made or read when :func:`evaluate` calls it)."""
-    from functools import partial
-
-    from .sources import expand_inputs, load_input
+    a zero-argument callable returning its recording (made or read when :func:`evaluate` calls it; a file is a
+    :class:`FileItem`, which :func:`evaluate` may stream instead)."""
+    from .sources import expand_inputs
 
     if synthetic:
         rom = tuple(rom_range) if rom_range else None
@@ -248,16 +248,34 @@ def evaluation_items(inputs: Sequence[str], synthetic: int | None = None, seed: 
     if inputs:
         paths = expand_inputs(inputs)
         source = ", ".join(str(p) for p in paths[:4]) + (" ..." if len(paths) > 4 else "")
-        return [partial(load_input, p) for p in paths], len(paths), source
+        return [FileItem(p) for p in paths], len(paths), source
     raise TransitionDetectorError("evaluate: give recordings or --synthetic N")
 
 
-def _recording_entry(rec, rep) -> dict:
-    return {"recording": rec.name, "samples": len(rec), "duration_s": round(rec.duration_s, 3),
-            "labelled": len(rec.changes()), "detected": [
+@dataclass(frozen=True)
+class FileItem:
+    """A recording file to evaluate: called, it reads the whole recording
+    (:func:`~transition_detector.sources.load_input`); :func:`evaluate` streams a CSV or a bag instead."""
+
+    path: Path
+
+    def __call__(self):
+        from .sources import load_input
+
+        return load_input(self.path)
+
+
+def _entry(name: str, samples: int, duration_s: float, labelled: int, transitions, rejected: dict) -> dict:
+    """One recording's line of the JSON's ``per_recording``."""
+    return {"recording": name, "samples": samples, "duration_s": round(duration_s, 3),
+            "labelled": labelled, "detected": [
                 {"t_s": round(t.t_s, 6), "transition": t.name, "leg": t.leg, "feature": t.feature,
-                 "value": round(t.value, 4)} for t in rep.transitions],
-            "rejected": rep.rejected}
+                 "value": round(t.value, 4)} for t in transitions],
+            "rejected": rejected}
+
+
+def _recording_entry(rec, rep) -> dict:
+    return _entry(rec.name, len(rec), rec.duration_s, len(rec.changes()), rep.transitions, rep.rejected)
 
 
 def _live(rec, rep, entry: dict, window) -> tuple[object, bool]:
@@ -288,12 +306,51 @@ class _Evaluated:
     live_score: object | None = None
     live_same: bool = True
     backends_same: bool | None = None
+    streamed: bool = False
 
 
-def _evaluate_one(item, det, other, window, plotter=None, n: int = 1) -> _Evaluated:
-    """Replay one recording (``item``: a Recording or a loader returning one) and score it."""
+def _stream_one(path: Path, det, other, window) -> _Evaluated | None:
+    """A CSV or bag replayed and scored row by row (:func:`~transition_detector.evaluation.evaluate_rows`):
+    what :func:`_evaluate_one` gives for the whole recording, in bounded memory; None for other kinds and
+    for a bag :class:`~transition_detector.bagio.BagStream` cannot vouch for (read whole instead)."""
+    from .bagio import BagStream, NotStreamable, compare_stamps, is_bag
+    from .evaluation import evaluate_rows
+    from .recording import iter_csv
+
+    if is_bag(path):
+        bag = BagStream(path)
+        try:
+            res = evaluate_rows(bag, det, window, bag.name, other, live_tail=bag.live_tail)
+        except NotStreamable:
+            return None
+        name, meta = bag.name, bag.meta
+    elif path.suffix.lower() in (".csv", ".txt"):
+        name, meta = path.stem, {}
+        res = evaluate_rows(((*r, r[0]) for r in iter_csv(path)), det, window, name, other)
+    else:
+        return None
+    sc = res.score
+    entry = _entry(name, res.samples, sc.duration_s, sum(t.labelled for t in sc.per.values()), res.transitions,
+                   res.rejected)
+    out = _Evaluated(name, sc, entry, backends_same=res.same_as_other, streamed=True)
+    if meta.get("live_recorded"):
+        entry["live"] = compare_stamps([(ns, t.name) for ns, t in zip(res.stamps, res.transitions)],
+                                       meta["live_transitions"])
+        if meta.get("truncated"):
+            entry["truncated_files"] = meta["truncated"]
+        out.live_score, out.live_same = res.live_score, entry["live"]["identical"]
+    return out
+
+
+def _evaluate_one(item, det, other, window, plotter=None, n: int = 1, stream: bool = True) -> _Evaluated:
+    """Replay one recording (``item``: a Recording or a loader returning one) and score it; a
+    :class:`FileItem` of a CSV or bag row by row when ``stream`` and nothing draws."""
     from .evaluation import replay, score
 
+    if stream and plotter is None and isinstance(item, FileItem):
+        res = _stream_one(item.path, det, other, window)
+        if res is not None:
+            return res
     rec = item() if callable(item) else item
     rep = replay(rec, det, keep_events=plotter is not None and plotter.wants_more())
     res = _Evaluated(rec.name, score(rec, rep.transitions, rep.mode, window=window), _recording_entry(rec, rep))
@@ -309,17 +366,18 @@ def _evaluate_one(item, det, other, window, plotter=None, n: int = 1) -> _Evalua
 _WORKER: dict = {}
 
 
-def _worker_init(config, backend: str, overrides: dict, compare_backends: bool, window) -> None:
+def _worker_init(config, backend: str, overrides: dict, compare_backends: bool, window, stream: bool) -> None:
     from .detector import Detector
 
     _WORKER["det"] = Detector.from_yaml(config, backend=backend, **overrides)
     _WORKER["other"] = Detector.from_yaml(config, backend="model" if backend == "threshold" else "threshold",
                                           **overrides) if compare_backends else None
     _WORKER["window"] = window
+    _WORKER["stream"] = stream
 
 
 def _worker_run(item) -> _Evaluated:
-    return _evaluate_one(item, _WORKER["det"], _WORKER["other"], _WORKER["window"])
+    return _evaluate_one(item, _WORKER["det"], _WORKER["other"], _WORKER["window"], stream=_WORKER["stream"])
 
 
 def _results(items, n: int, jobs: int | None, det, other, window, plotter, args: tuple):
@@ -332,7 +390,7 @@ def _results(items, n: int, jobs: int | None, det, other, window, plotter, args:
         raise TransitionDetectorError(f"--jobs: {jobs}; need >= 1 (0 = every core)")
     if jobs == 1 or n < 2 or plotter is not None:
         for item in items:
-            yield _evaluate_one(item, det, other, window, plotter, n)
+            yield _evaluate_one(item, det, other, window, plotter, n, stream=args[-1])
         return
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
@@ -351,13 +409,17 @@ def _results(items, n: int, jobs: int | None, det, other, window, plotter, args:
 def evaluate(items: Iterable, n: int, source: str, backend: str = "threshold", config: str | None = None,
              overrides: dict | None = None, window: tuple[float, float] | None = None,
              compare_backends: bool = False, plotter=None, quiet: bool = True,
-             jobs: int | None = None) -> EvaluationRun:
+             jobs: int | None = None, stream: bool = True) -> EvaluationRun:
     """Replay each recording through the detector and score it (see :mod:`transition_detector.evaluation`).
 
     ``items`` are recordings or zero-argument loaders of them (:func:`evaluation_items`).  ``jobs`` worker
     processes share the recordings (None or 0: every core; the results are the same as with 1, in the same
     order); with a ``plotter`` (:class:`transition_detector.plotting.ReplayPlots` or alike, called with each
-    replay) everything runs in this process."""
+    replay) everything runs in this process.  With ``stream`` and no ``plotter``, a CSV or bag
+    (:class:`FileItem`) is read, replayed and scored row by row in bounded memory, with the very same results
+    (``run.streamed`` names them); a plot needs the whole recording, so with a ``plotter`` each is read
+    whole, as are Camargo trials, synthetic subjects and bags whose order a stream cannot vouch for
+    (:class:`~transition_detector.bagio.BagStream`)."""
     from .detector import Detector
     from .evaluation import DEFAULT_WINDOW, merge_scores
     from .sources import Progress
@@ -374,9 +436,11 @@ def evaluate(items: Iterable, n: int, source: str, backend: str = "threshold", c
     run = EvaluationRun(source, backend, det.config.source, None, [], compared=0 if other is not None else None)
     prog = Progress(n, "evaluate", enabled=not quiet and n > 1)
     scores, live_scores = [], []
-    args = (config, backend, overrides, compare_backends, window)
+    args = (config, backend, overrides, compare_backends, window, stream)
     for k, res in enumerate(_results(items, n, jobs, det, other, window, plotter, args)):
         scores.append(res.score)
+        if res.streamed:
+            run.streamed.append(res.name)
         if res.live_score is not None:
             live_scores.append(res.live_score)
             if not res.live_same:

@@ -28,7 +28,7 @@ from ._atomic import atomic_write
 from .errors import RecordingError
 from .modes import Mode
 
-__all__ = ["Recording", "LabelChange", "read_csv", "write_csv", "COLUMNS", "label_changes"]
+__all__ = ["Recording", "LabelChange", "read_csv", "iter_csv", "write_csv", "COLUMNS", "label_changes"]
 
 COLUMNS = ("time_s", "thigh_left_deg", "thigh_right_deg", "load_left_n", "load_right_n")
 MODE_COLUMN = "mode"
@@ -106,23 +106,40 @@ def read_csv(path: str | os.PathLike, subject: str | None = None) -> Recording:
     """Read a recording CSV; malformed input raises :class:`RecordingError`
     naming the file, line and column."""
     p = Path(path)
+    data: list[list] = [[] for _ in range(6)]
+    appends = [d.append for d in data]
+    for row in iter_csv(p):
+        for put, v in zip(appends, row):
+            put(v)
+    arrays = [np.asarray(d, dtype=float) for d in data[:5]]
+    labelled = data[5][0] is not None
+    return Recording(
+        *arrays,
+        mode=np.asarray(data[5], dtype=np.int8) if labelled else None,
+        name=p.stem,
+        subject=subject if subject is not None else p.stem,
+    )
+
+
+def iter_csv(path: str | os.PathLike) -> Iterator[tuple[float, float, float, float, float, int | None]]:
+    """The samples of a recording CSV one at a time, nothing kept: ``(time_s, thigh_left_deg,
+    thigh_right_deg, load_left_n, load_right_n, mode)`` (``mode`` an int ``Mode`` value, None without a
+    mode column).  The checks and errors of :func:`read_csv` (which reads through this), each raised when
+    its line is reached; "no data rows" at the end."""
+    p = Path(path)
     try:
         fh = p.open(newline="")
     except OSError as err:
         raise RecordingError(f"{p}: cannot open: {err.strerror}") from err
+    n = 0
     with fh:
         reader = _numbered_rows(fh)
         cols, mcol, width = _read_header(p, reader)
-        data, modes = _read_samples(p, reader, cols, mcol, width)
-    if not data[0]:
+        for row in _samples(p, reader, cols, mcol, width):
+            n += 1
+            yield row
+    if not n:
         raise RecordingError(f"{p}: no data rows after the header")
-    arrays = [np.asarray(d, dtype=float) for d in data]
-    return Recording(
-        *arrays,
-        mode=np.asarray(modes, dtype=np.int8) if mcol is not None else None,
-        name=p.stem,
-        subject=subject if subject is not None else p.stem,
-    )
 
 
 def _read_header(p: Path, reader) -> tuple[list[int], int | None, int]:
@@ -142,13 +159,10 @@ def _read_header(p: Path, reader) -> tuple[list[int], int | None, int]:
     return cols, mcol, len(header)
 
 
-def _read_samples(
-    p: Path, reader, cols: list[int], mcol: int | None, width: int
-) -> tuple[list[list[float]], list[int]]:
-    """The values of ``COLUMNS`` (one list per column) and the mode labels of
-    the data rows; blank rows are skipped, time must strictly increase."""
-    data: list[list[float]] = [[] for _ in COLUMNS]
-    modes: list[int] = []
+def _samples(p: Path, reader, cols: list[int], mcol: int | None,
+             width: int) -> Iterator[tuple[float, float, float, float, float, int | None]]:
+    """The data rows: the values of ``COLUMNS`` and the mode label (None without a mode column);
+    blank rows are skipped, time must strictly increase."""
     labels = {m.label: int(m) for m in Mode}
     prev_t = -math.inf
     for lineno, row in reader:
@@ -156,17 +170,13 @@ def _read_samples(
             continue
         if len(row) < width:
             raise RecordingError(f"{p}: line {lineno}: {len(row)} fields, header has {width}")
-        for k, v in enumerate(_parse_numbers(p, lineno, row, cols)):
-            data[k].append(v)
-        t = data[0][-1]
+        t, a, b, c, d = _parse_numbers(p, lineno, row, cols)
         if not t > prev_t:
             raise RecordingError(
                 f"{p}: line {lineno}, column {cols[0] + 1} (time_s): {t} does not increase (previous {prev_t})"
             )
         prev_t = t
-        if mcol is not None:
-            modes.append(_parse_mode(p, lineno, row, mcol, labels))
-    return data, modes
+        yield t, a, b, c, d, (_parse_mode(p, lineno, row, mcol, labels) if mcol is not None else None)
 
 
 def _parse_numbers(p: Path, lineno: int, row: list[str], cols: list[int]) -> list[float]:
