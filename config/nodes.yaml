@@ -93,8 +93,8 @@ transition_detector:
     sit_hysteresis_deg: 3.0
     # both feet must have been in contact this long for a boundary crossing to count (walking's double support is shorter; sitting down and standing up start from longer) [s]
     sit_min_double_support_s: 0.3
-    # a longer gap between samples makes the mode stale and restarts the events [s]
-    max_gap_s: 0.1
+    # a longer gap between samples makes the mode stale and restarts the events (a shorter one is bridged: at most a quarter stride is missing, and the stride's events still read) [s]
+    max_gap_s: 0.25
     # continuous valid data needed after a gap before the mode is fresh again [s]
     resync_s: 0.3
     # 1: ICF-1 is the peak flexion above the wearer's standing thigh angle, learnt online during quiet standing (removes joint-zero/homing offsets); 0: the paper's absolute angle [flag]

@@ -12,7 +12,7 @@ detector:
   sit_boundary_deg: 35.0
   sit_hysteresis_deg: 3.0
   sit_min_double_support_s: 0.3
-  max_gap_s: 0.1
+  max_gap_s: 0.25
   resync_s: 0.3
   standing_reference: 1.0
   standing_default_deg: 5.0

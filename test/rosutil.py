@@ -47,7 +47,7 @@ def wait(executor, cond, budget: float = 15.0) -> bool:
     return cond()
 
 
-def warm_up(executor, pj, pl, pr, diags: list, budget: float = 30.0, until_ns: int = 900_000_000) -> int:
+def warm_up(executor, pj, pl, pr, diags: list, budget: float = 30.0, until_ns: int = 600_000_000) -> int:
     """Publish harmless samples (unloaded feet, still thighs: no event, nothing
     learnt) until the detector's /diagnostics show it received one: matching is
     not symmetric, and best-effort samples sent before the reader side has

@@ -202,7 +202,7 @@ def test_faults_accumulate_in_meta(rec):
 def test_inject_standard_scenarios(rec, kind):
     snap = snapshot(rec)
     out = F.inject(rec, kind, seed=3)
-    assert out.meta["faults"] and all(f["kind"] == kind.replace("_loaded", "") for f in out.meta["faults"])
+    assert out.meta["faults"] and all(f["kind"] == kind.replace("_loaded", "").replace("long_", "") for f in out.meta["faults"])
     again = F.inject(rec, kind, seed=3)
     assert_same(out, again, COLS)
     assert_unchanged(rec, snap)
@@ -216,6 +216,8 @@ def test_inject_standard_scenarios(rec, kind):
         assert f["parameters"]["amplitude_deg"] == 40.0 and f["parameters"]["every_s"] == 2.0
     if kind == "dropout":
         assert all(0.03 <= g["parameters"]["duration_s"] <= 0.08 for g in out.meta["faults"])
+    if kind == "long_dropout":
+        assert all(0.12 <= g["parameters"]["duration_s"] <= 0.24 for g in out.meta["faults"])
 
 
 def test_inject_picks_both_legs_over_seeds(rec):

@@ -87,7 +87,9 @@ PARAMETERS: dict[str, ParamSpec] = {
         "support is shorter; sitting down and standing up start from longer)",
     ),
     "max_gap_s": ParamSpec(
-        0.1, 0.001, 10.0, "s", "a longer gap between samples makes the mode stale and restarts the events"
+        0.25, 0.001, 10.0, "s",
+        "a longer gap between samples makes the mode stale and restarts the events (a shorter one is bridged: "
+        "at most a quarter stride is missing, and the stride's events still read)"
     ),
     "resync_s": ParamSpec(
         0.3, 0.0, 10.0, "s", "continuous valid data needed after a gap before the mode is fresh again"

@@ -58,8 +58,9 @@ LEGS = ("left", "right")
 #: The four fault kinds of the standard evaluation.
 FAULT_KINDS = ("stuck_insole", "zero_insole", "encoder_spikes", "dropout")
 
-#: Every scenario :func:`inject` knows: the four kinds plus the loaded variant of the stuck insole.
-SCENARIOS = FAULT_KINDS + ("stuck_insole_loaded",)
+#: Every scenario :func:`inject` knows: the four kinds plus the loaded variant of the stuck insole and
+#: dropouts longer than the short ones (a bus or transport stall of a tenth to a quarter of a second).
+SCENARIOS = FAULT_KINDS + ("stuck_insole_loaded", "long_dropout")
 
 #: Default contact threshold (N) of :func:`shift_contacts`, see :func:`contact_threshold`.
 CONTACT_THRESHOLD_N = 20.0
@@ -424,8 +425,11 @@ def inject(rec: Recording, kind: str, seed: int = 0) -> Recording:
     * ``encoder_spikes``: single-sample spikes of +40 deg on one thigh
       (seeded random leg) every 2 s from a random phase;
     * ``dropout``: gaps of 30-80 ms (uniform per gap) every 3 s from a random
-      phase (all channels; below the default ``max_gap_s`` of 0.1 s, so the
+      phase (all channels; below the default ``max_gap_s`` of 0.25 s, so the
       detector does not restart).
+    * ``long_dropout``: gaps of 120-240 ms every 5 s from a random phase (all
+      channels; up to the default ``max_gap_s`` they are bridged, past it the
+      events restart).
     """
     _check_rec(rec)
     seed = _seed(seed)
@@ -447,6 +451,8 @@ def inject(rec: Recording, kind: str, seed: int = 0) -> Recording:
         return zero_insole(rec, leg, a, b)
     if kind == "encoder_spikes":
         return encoder_spikes(rec, leg, amplitude_deg=40.0, every_s=2.0, seed=sub)
+    if kind == "long_dropout":
+        return dropouts(rec, every_s=5.0, duration_s=(0.120, 0.240), seed=sub)
     return dropouts(rec, every_s=3.0, duration_s=(0.030, 0.080), seed=sub)
 
 

@@ -706,7 +706,8 @@ def _write_reports(out: Path, intro: str, ctable: str, ftable: str, curve: Seque
         "timing_curve_png": str(plot_curve(curve, out / "timing_curve.png")),
         "faults_md": str(atomic_write(out / "faults.md", "# Sensor faults\n\n" + intro + "\n\n"
                                       "Scenarios: `faults.inject` (30-70 % stuck/zero insole, +40 deg spikes "
-                                      "every 2 s, 30-80 ms dropouts every 3 s).\n\n" + ftable + "\n")),
+                                      "every 2 s, 30-80 ms dropouts every 3 s, long dropouts of 120-240 ms every "
+                                      "5 s).\n\n" + ftable + "\n")),
     }
 
 
