@@ -37,3 +37,19 @@ def test_both_back_ends_decide_the_same_around_every_shipped_cut():
 def test_an_unknown_back_end_is_a_config_error():
     with pytest.raises(ConfigError, match="backend: 'fast' unknown; allowed: threshold, model"):
         make_decider(load_config(None).classifiers["walk_to_sit"], "fast")
+
+
+def test_the_detectors_prebuilt_nearest_cut_is_nearest_threshold():
+    """Detector reports a transition's cut from ends built once; it must equal ClassifierConfig.nearest_threshold."""
+    import math
+
+    from transition_detector.config import load_config
+    from transition_detector.detector import _nearest
+
+    for cfg in load_config(None).classifiers.values():
+        ends = tuple(v for iv in cfg.intervals for v in iv if math.isfinite(v))
+        for x in (-1e9, -50.0, -0.0, 0.0, 0.003, 7.5, 13.8, 44.65, 1e9, math.inf, -math.inf, math.nan):
+            a, b = _nearest(ends, x), cfg.nearest_threshold(x)
+            assert a == b or (a != a and b != b), (cfg, x, a, b)
+    assert _nearest((), 1.0) != _nearest((), 1.0)  # NaN with no finite end
+    assert _nearest((1.0, 3.0), 2.0) == 1.0  # the first of equals, as min() picks

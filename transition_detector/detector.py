@@ -70,6 +70,20 @@ FAULTS = ("encoder_left_spike", "encoder_right_spike", "dropout", "clock_jump")
 EventSink = Callable[[float, str, EventKind, float, dict], None]
 
 
+def _nearest(ends: tuple, x: float) -> float:
+    """``ClassifierConfig.nearest_threshold`` on pre-built ends, as ``min`` picks: the first of the nearest
+    (the first end when ``x`` is NaN), NaN if there are none."""
+    if not ends:
+        return math.nan
+    best = ends[0]
+    gap = abs(best - x)
+    for v in ends[1:]:
+        d = abs(v - x)
+        if d < gap:
+            best, gap = v, d
+    return best
+
+
 class _Leg:
     """Event detection for one thigh and foot; all state is private."""
 
@@ -352,7 +366,11 @@ class Detector:
                 for i, r in enumerate(rules[spec.source]):
                     if r[3] is Mode.WALK and math.isfinite(hi):
                         rules[spec.source][i] = r[:5] + (r[5] + ((spec.feature, _at_most(hi)),),)
-        self._rules = {m: tuple(r) for m, r in rules.items()}
+        # what a firing rule reports, built once: the cut ends nearest_threshold reads, mode_reason per leg
+        # (a transition runs every few seconds, with cold caches: the less it builds, the shorter that step)
+        self._rules = {m: tuple(r + (tuple(v for iv in r[4].intervals for v in iv if math.isfinite(v)),
+                                     {lg: f"{r[1]} at {lg} {_KIND_NAME[r[0]]}" for lg in ("left", "right")})
+                                for r in rs) for m, rs in rules.items()}
         # walking-side cuts the adaptation keeps the wearer's own level steps clear of
         self._walk_cuts = {}
         for spec in TRANSITIONS:
@@ -800,20 +818,25 @@ class Detector:
             # exit is kept where the level step cannot judge: an insole dead (half the heel strikes are
             # gone), or the other foot reading airborne at this heel strike (no trailing thigh to read)
             return None
-        for bit, feature, decide, target, cfg, gates in self._active:
+        for bit, feature, decide, target, _cfg, gates, ends, reasons in self._active:
             if ev & bit:
                 if self._one_step and bit != _CROSS and leg.t_swing <= self._t_last:
                     continue  # this swing began before the last transition: one step first
                 self.decisions += 1
                 x = self._feature(leg, feature)
-                if decide(x) and all(g(self._feature(leg, f)) for f, g in gates):
+                if not decide(x):
+                    continue
+                for f, g in gates:
+                    if not g(self._feature(leg, f)):
+                        break
+                else:
                     source = self._mode
                     self._mode = target
                     self._active = self._rules[target]
                     self.transitions += 1
                     self._t_last = t_s
-                    self.mode_reason = f"{feature} at {leg.name} {_KIND_NAME[bit]}"
-                    return Transition(source, target, t_s, leg.name, feature, x, cfg.nearest_threshold(x))
+                    self.mode_reason = reasons[leg.name]
+                    return Transition(source, target, t_s, leg.name, feature, x, _nearest(ends, x))
         return None
 
     def _feature(self, leg: _Leg, feature: str) -> float:
