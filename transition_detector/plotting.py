@@ -24,16 +24,22 @@ def _plt():
     return plt
 
 
+#: Mode abbreviations of the transition labels (W, S, SA, SD).
+_SHORT = {Mode.WALK: "W", Mode.SIT: "S", Mode.STAIR_ASCENT: "SA", Mode.STAIR_DESCENT: "SD"}
+
+
 def plot_replay(rec, rep, path: str | Path, title: str | None = None, sit_boundary_deg: float | None = None) -> Path:
     """Thigh angles with gait events, foot loads, and true vs detected mode."""
     plt = _plt()
     t = rec.t_s
-    fig, ax = plt.subplots(3, 1, figsize=(14, 8), sharex=True, gridspec_kw={"height_ratios": [3, 1.4, 1.6]})
+    fig, ax = plt.subplots(3, 1, figsize=(15.5, 8), sharex=True, gridspec_kw={"height_ratios": [3, 1.4, 1.6]})
     ax[0].plot(t, rec.thigh_left_deg, lw=0.9, color="tab:blue", label="left thigh")
     ax[0].plot(t, rec.thigh_right_deg, lw=0.9, color="tab:orange", label="right thigh")
     if sit_boundary_deg is not None:
         ax[0].axhline(sit_boundary_deg, color="0.6", lw=0.8, ls=":", label="sit boundary")
-    marks = {int(EventKind.MHF): ("v", "MHF"), int(EventKind.HS): ("o", "HS"), int(EventKind.CROSS): ("s", "crossing")}
+    marks = {int(EventKind.MHF): ("v", "MHF: max hip flexion (ICF-1)"),
+             int(EventKind.HS): ("o", "HS: heel strike (ICF-2)"),
+             int(EventKind.CROSS): ("s", "sit crossing (ICF-3)")}
     for kind, (marker, label) in marks.items():
         ev = [(te, leg) for te, leg, k, _ in rep.events if k == kind]
         if not ev:
@@ -46,14 +52,17 @@ def plot_replay(rec, rep, path: str | Path, title: str | None = None, sit_bounda
     for tr in rep.transitions:
         for a in ax:
             a.axvline(tr.t_s, color="tab:red", lw=0.8, alpha=0.6)
-        ax[0].annotate(f"{tr.source.label}\u2192{tr.target.label}", (tr.t_s, ax[0].get_ylim()[1]),
-                       rotation=90, va="top", ha="right", fontsize=7, color="tab:red")
+        # above the plot area, so no label covers a trace
+        ax[0].annotate(f"{_SHORT[tr.source]}\u2192{_SHORT[tr.target]}", (tr.t_s, 1.0),
+                       xycoords=("data", "axes fraction"), xytext=(0, 2), textcoords="offset points",
+                       va="bottom", ha="center", fontsize=7, color="tab:red")
     ax[0].set_ylabel("thigh angle (deg)\nflexion +")
-    ax[0].legend(loc="lower left", fontsize=7, ncol=6)
+    # legends right of the plot areas: none covers a trace
+    ax[0].legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, borderaxespad=0.0)
     ax[1].plot(t, rec.load_left_n, lw=0.8, color="tab:blue", label="left foot")
     ax[1].plot(t, rec.load_right_n, lw=0.8, color="tab:orange", label="right foot")
     ax[1].set_ylabel("load (N)")
-    ax[1].legend(loc="upper left", fontsize=7)
+    ax[1].legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, borderaxespad=0.0)
     if rec.mode is not None:
         ax[2].step(t, rec.mode, where="post", color="0.3", lw=2.5, alpha=0.5, label="ground truth")
     ax[2].step(t, rep.mode, where="post", color="tab:red", lw=1.2, label="detected")
@@ -62,7 +71,7 @@ def plot_replay(rec, rep, path: str | Path, title: str | None = None, sit_bounda
     ax[2].set_yticks(_MODE_TICKS, _MODE_NAMES)
     ax[2].set_ylim(-0.4, 3.4)
     ax[2].set_xlabel("time (s)")
-    ax[2].legend(loc="upper left", fontsize=7, ncol=3)
+    ax[2].legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, borderaxespad=0.0)
     fig.suptitle(title or rec.name)
     fig.tight_layout()
     return save_figure(fig, path, dpi=110)
@@ -72,10 +81,26 @@ class ReplayPlots:
     """:func:`plot_replay` for each replay of an evaluation, up to ``limit`` pictures; with more than one
     recording, each picture is named ``<stem>-<recording><suffix>``."""
 
-    def __init__(self, path: str | Path, limit: int = 20) -> None:
+    def __init__(self, path: str | Path, limit: int = 20, backend: str = "threshold",
+                 window: tuple[float, float] | None = None) -> None:
         self.path = Path(path)
         self.limit = limit
+        self.backend = backend
+        self.window = window
         self.paths: list[Path] = []
+
+    def title(self, rec, rep) -> str:
+        """The recording, the back end and, if it is labelled, its scores in the evaluation's window."""
+        head = f"{rec.name}: {self.backend} back end"
+        if rec.mode is None:
+            return f"{head}, {len(rep.transitions)} transitions (no labels)"
+        from .evaluation import DEFAULT_WINDOW, score
+
+        s = score(rec, rep.transitions, rep.mode, window=self.window or DEFAULT_WINDOW)
+        found = sum(p.detected for p in s.per.values())
+        labelled = sum(p.labelled for p in s.per.values())
+        steady = f", steady-state mode {100.0 * s.steady_correct / s.steady_samples:.1f} %" if s.steady_samples else ""
+        return f"{head}: {found}/{labelled} transitions detected, {s.total_false} false{steady}"
 
     def wants_more(self) -> bool:
         return len(self.paths) < self.limit
@@ -86,7 +111,7 @@ class ReplayPlots:
         p = self.path
         if n > 1:
             p = p.with_name(f"{p.stem}-{rec.name}{p.suffix or '.png'}")
-        self.paths.append(plot_replay(rec, rep, p, sit_boundary_deg=sit_boundary_deg))
+        self.paths.append(plot_replay(rec, rep, p, title=self.title(rec, rep), sit_boundary_deg=sit_boundary_deg))
 
 
 def save_figure(fig, path, dpi: int = 110) -> Path:

@@ -272,6 +272,6 @@ def _replay_bag(bag: Path, backend: str, config: str | None, out: Path) -> int:
     from transition_detector.reporting import print_evaluation
 
     items, n, source = evaluation_items([str(bag)])
-    plots = ReplayPlots(out / "demo.png")
+    plots = ReplayPlots(out / "demo.png", backend=backend)
     run = evaluate(items, n, source, backend=backend, config=config, plotter=plots)
     return print_evaluation(run, str(out / "demo_scores.json"), plots.paths)
