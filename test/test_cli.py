@@ -123,6 +123,13 @@ def test_benchmark_quick_writes_every_field(tmp_path):
         assert r["one_hop_ms"]["n"] > 100
     assert (tmp_path / "b.png").stat().st_size > 10_000
     assert "ratio" in out.stdout
+    # scaling.evaluate_file: one row per generated file in the table, after its header
+    rows = d["scaling"]["evaluate_file"]
+    assert [r["kind"] for r in rows] == ["csv", "bag"] and all(r["identical_json"] for r in rows)
+    lines = out.stdout.split("evaluate FILE, streamed (no --plot) and read whole")[1].splitlines()[2:2 + len(rows)]
+    for r, line in zip(rows, lines):
+        assert line.split()[:4] == [r["kind"], f"{r['recording_s'] / 60:.1f}", "min", str(r["rows"])], line
+        assert line.endswith("  yes") and f"{r['streamed']['peak_rss_mb']:.1f} (" in line, line
 
 
 def test_robustness_and_crossval_commands(tmp_path):
@@ -156,3 +163,88 @@ def test_robustness_and_crossval_commands(tmp_path):
     folds = json.loads((tmp_path / "cv.json").read_text())["folds"]
     assert len(folds) == 2 and len({f["held_out"] for f in folds}) == 2
     assert all(f["by_shift"]["+0 ms"]["false"] == 0 for f in folds)  # level walking, trained without it
+
+
+def _cli(*args, timeout=300):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "transition_detector.cli", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _damaged_golden_copy(root):
+    """The golden bag (with its metadata.yaml) copied, its MCAP cut to 2/3 and one byte flipped at 1/3."""
+    import shutil
+    from pathlib import Path
+
+    bag = root / "damaged"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "bags" / "demo", bag)
+    f = bag / "part_0000" / "part_0000.mcap"
+    data = bytearray(f.read_bytes())
+    data[len(data) // 3] ^= 0xFF
+    f.write_bytes(bytes(data[: len(data) * 2 // 3]))
+    return bag
+
+
+def test_evaluate_says_what_a_damaged_bag_could_not_use_as_bag_info_does(tmp_path):
+    """``evaluate BAG --json -``: per bag, what it held that could not be used, by reason, the same as
+    ``bag-info`` reports for the file; one warning line on stderr; streamed and with --plot (read whole) alike."""
+    from pathlib import Path
+
+    from transition_detector.baginfo import bag_info
+
+    bag = _damaged_golden_copy(tmp_path)
+    info = _cli("bag-info", bag)
+    assert info.returncode == 2
+    problems = [x[2:] for x in info.stdout.split("DAMAGED (")[1].splitlines()[1:]]
+    assert len(problems) >= 3
+    runs = {}
+    for how, extra in (("streamed", ()), ("whole", ("--plot", tmp_path / "p.png"))):
+        r = _cli("evaluate", bag, "--json", "-", "--quiet", *extra)
+        assert r.returncode == 0, r.stderr
+        runs[how] = json.loads(r.stdout)
+        warnings = [x for x in r.stderr.splitlines() if "warning" in x]
+        assert len(warnings) == 1 and warnings[0].startswith(
+            "transition-detector evaluate: warning: 1 of 1 bag(s) held what could not be used: damaged: "
+            "1 file cut short, "), r.stderr
+        assert "read from the bags but not used" in r.stderr  # with --json -, the table is on stderr
+    assert runs["streamed"]["per_recording"] == runs["whole"]["per_recording"]
+    u = runs["streamed"]["per_recording"][0]["unused"]
+    assert u["problems"] == problems
+    want = bag_info(bag)
+    assert u["files_cut_short"] == sum(p.endswith("file cut short (no footer)") for p in problems) == 1
+    assert u["regions_skipped"] == sum(": byte " in p for p in problems) >= 2
+    assert u["messages_short_of_metadata"] == {t.name: t.listed - t.count for t in want.topics
+                                               if t.listed is not None and t.count < t.listed}
+    assert sum(u["messages_short_of_metadata"].values()) > 9000 and not u["messages_undecodable"]
+    # several bags on worker processes: one warning line naming the damaged one; the golden bag used whole
+    golden = Path(__file__).resolve().parents[1] / "bags" / "demo"
+    r = _cli("evaluate", golden, bag, "--json", "-", "--quiet", "--jobs", "2")
+    assert r.returncode == 0, r.stderr
+    per = json.loads(r.stdout)["per_recording"]
+    assert not any(per[0]["unused"].values()) and per[1] == runs["streamed"]["per_recording"][0]
+    warnings = [x for x in r.stderr.splitlines() if "warning" in x]
+    assert len(warnings) == 1 and warnings[0].startswith(
+        "transition-detector evaluate: warning: 1 of 2 bag(s) held what could not be used: damaged: "), r.stderr
+    assert "  nothing, in 1 bag(s): demo" in r.stderr.splitlines()
+    r = _cli("evaluate", golden, "--quiet")
+    assert r.returncode == 0 and "warning" not in r.stderr and "  nothing, in 1 bag(s): demo" in r.stdout
+
+
+def test_the_benchmark_table_prints_each_evaluate_file_row_and_its_errors():
+    from transition_detector.reporting import _bench_evaluate_file_lines
+
+    run = {"wall_s": 1.3, "cpu_s": 1.0, "peak_rss_mb": 36.3, "rss_at_start_mb": 35.5, "streamed": ["x"]}
+    rows = [{"kind": "csv", "recording_s": 3600.0, "rows": 3600000, "file_mb": 176.0, "streamed": run,
+             "whole": {**run, "peak_rss_mb": 1009.2, "streamed": []}, "identical_json": True},
+            {"kind": "bag", "recording_s": 120.0, "rows": 120000, "file_mb": 11.8,
+             "streamed": {**run, "streamed": []}, "whole": {"error": "Traceback ...\nMemoryError\n"}}]
+    lines = _bench_evaluate_file_lines(rows)
+    assert lines[1].startswith("evaluate FILE, streamed (no --plot) and read whole") and len(lines) == 5
+    assert lines[3].split() == ["csv", "60.0", "min", "3600000", "176.0", "1.3", "1.0", "36.3", "(35.5)", "1.3",
+                                "1.0", "1009.2", "(35.5)", "yes"]
+    # a run that failed shows its last line; a "streamed" run that fell back to reading whole says so
+    assert lines[4].split()[:9] == ["bag", "2.0", "min", "120000", "11.8", "1.3", "1.0", "36.3", "(35.5)"]
+    assert lines[4].split()[9:] == ["error:", "MemoryError", "-", "(the", "streamed", "run", "read", "it", "whole)"]
+    assert _bench_evaluate_file_lines([]) == []

@@ -16,10 +16,10 @@ def test_the_title_has_the_back_end_and_the_recordings_scores(tmp_path):
     found = sum(p.detected for p in s.per.values())
     labelled = sum(p.labelled for p in s.per.values())
     plots = ReplayPlots(tmp_path / "r.png", backend="model")
-    title = plots.title(rec, rep)
+    title = plots.title(rec, rep, s)
     assert title.startswith(f"{rec.name}: model back end: ")
     assert f"{found}/{labelled} transitions detected, {s.total_false} false" in title
-    plots(rec, rep, 1)
+    plots(rec, rep, 1, score=s)
     assert plots.paths == [tmp_path / "r.png"] and plots.paths[0].stat().st_size > 10_000
 
 

@@ -13,6 +13,7 @@ import pytest
 from transition_detector.bagio import BagStream, BagWriter, NotStreamable, bag_to_recording, read_bag
 from transition_detector.errors import RecordingError
 from transition_detector.pipeline import evaluate, evaluation_items
+from transition_detector.reporting import unused_warning
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -20,12 +21,23 @@ GOLDEN = Path(__file__).resolve().parents[1] / "bags" / "demo"
 
 
 def _both(paths, **kw):
-    """``evaluate`` streamed and read whole: (streamed run, whole run), their JSON texts compared."""
+    """``evaluate`` streamed and read whole: (streamed run, whole run), their JSON texts compared (with each
+    bag's ``unused``: what it held that could not be used, by reason)."""
+    from transition_detector.bagio import is_bag
+    from transition_detector.pipeline import UNUSED_COUNTS
+    from transition_detector.reporting import evaluation_lines, unused_warning
+
     items, n, src = evaluation_items([str(p) for p in paths])
     streamed = evaluate(items, n, src, stream=True, jobs=1, **kw)
     whole = evaluate(items, n, src, stream=False, jobs=1, **kw)
     assert whole.streamed == []
+    for run in (streamed, whole):
+        for p, e in zip(paths, run.per_recording):
+            assert ("unused" in e) == is_bag(Path(p))
+            assert "unused" not in e or list(e["unused"]) == [*UNUSED_COUNTS, "problems"]
     assert json.dumps(streamed.to_dict()) == json.dumps(whole.to_dict())
+    assert evaluation_lines(streamed) == evaluation_lines(whole)
+    assert unused_warning(streamed) == unused_warning(whole)
     assert streamed.returncode == whole.returncode
     return streamed, whole
 
@@ -77,6 +89,9 @@ def test_the_golden_bag_streams_with_its_live_output_and_both_back_ends(tmp_path
     assert streamed.streamed == ["demo"]
     d = streamed.to_dict()
     assert d["live_identical_to_replay"] and d["backends_identical"] and d["total"]["detected"] == 8
+    unused = d["per_recording"][0]["unused"]
+    assert not any(unused.values()), unused  # every message read and used: nothing to warn about
+    assert unused_warning(streamed) is None
     # several files on worker processes, streamed, give what one process gives reading them whole
     shutil.copytree(GOLDEN, tmp_path / "demo2")
     items, n, src = evaluation_items([str(GOLDEN), str(tmp_path / "demo2")])
@@ -109,8 +124,13 @@ def test_damaged_bags_stream_with_the_same_counts_of_what_was_lost(tmp_path):
             pass
         assert stream.meta == want
         assert want["truncated"] or want["skipped"]
-        streamed, _ = _both([bag])
+        streamed, whole = _both([bag])
         assert streamed.streamed == [bag.name]
+        unused = streamed.per_recording[0]["unused"]
+        assert (unused["files_cut_short"], unused["regions_skipped"]) == (len(want["truncated"]),
+                                                                          len(want["skipped"]))
+        assert unused["samples_without_fresh_load"] + unused["samples_repeated_stamp"] == want["skipped_stale_load"]
+        assert unused["problems"] and f"{bag.name}: " in unused_warning(streamed)
 
 
 def _bag(root: Path, late_load_s: float = 0.05, late_live_s: float = 0.002, swap: str = "same_log") -> Path:
@@ -204,3 +224,51 @@ def test_a_long_hold_would_have_streamed_the_late_load(tmp_path):
     assert len(rows) == len(rec)
     np.testing.assert_array_equal([r[4] for r in rows], rec.load_right_n)
     assert [r[5] for r in rows] == rec.mode.tolist()
+
+
+def test_what_a_bag_cannot_use_is_counted_by_reason_on_both_paths(tmp_path):
+    """A joint state without the hip joints, an unknown label, a repeated stamp and 0.3 s without loads: each
+    counted under its reason in ``unused``, streamed and read whole alike, and named in the warning."""
+    from rosbags.typesys import Stores, get_typestore
+
+    from msg_bridge.contract import JOINT_NAMES, JOINT_TOPIC, LOAD_TOPICS, RAD_PER_DEG, TRUTH_TOPIC
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    T = store.types
+    root = tmp_path / "odd"
+    root.mkdir()
+    types = {JOINT_TOPIC: "sensor_msgs/msg/JointState", TRUTH_TOPIC: "std_msgs/msg/String",
+             **{t: "geometry_msgs/msg/WrenchStamped" for t in LOAD_TOPICS}}
+    bw = BagWriter(root, {t: (tn, None) for t, tn in types.items()})
+
+    def put(topic, msg, log_ns):
+        bw.write(topic, store.serialize_cdr(msg, types[topic]), log_ns)
+
+    t0, step = 1000 * 10**9, 5_000_000
+    put(TRUTH_TOPIC, T["std_msgs/msg/String"](data="walk"), t0 - 1000)
+    for i in range(600):  # 3 s at 200 Hz, standing
+        ns = t0 + i * step
+        h = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9),
+                                     frame_id="")
+        if i == 300:
+            put(TRUTH_TOPIC, T["std_msgs/msg/String"](data="flying"), ns)
+        if not 200 <= i < 260:  # the samples after the last load's 0.1 s (load_max_age_s) have none: 40 of them
+            V = T["geometry_msgs/msg/Vector3"]
+            for topic in LOAD_TOPICS:
+                put(topic, T["geometry_msgs/msg/WrenchStamped"](header=h, wrench=T["geometry_msgs/msg/Wrench"](
+                    force=V(x=0.0, y=0.0, z=400.0), torque=V(x=0.0, y=0.0, z=0.0))), ns + 1000)
+        js = T["sensor_msgs/msg/JointState"](header=h, name=["a", "b"] if i == 100 else list(JOINT_NAMES),
+                                             position=np.array([5.0 * RAD_PER_DEG, 4.0 * RAD_PER_DEG]),
+                                             velocity=np.zeros(0), effort=np.zeros(0))
+        for _ in range(2 if i == 400 else 1):  # sample 400 twice: the repeat is dropped
+            put(JOINT_TOPIC, js, ns + 2000)
+    bw.close()
+    streamed, _ = _both([root])
+    assert streamed.streamed == ["odd"]
+    u = streamed.per_recording[0]["unused"]
+    assert {k: v for k, v in u.items() if v} == {"joint_states_without_hip_joints": 1, "unknown_labels": 1,
+                                                 "samples_repeated_stamp": 1, "samples_without_fresh_load": 40}
+    assert streamed.per_recording[0]["samples"] == 600 - 1 - 40
+    assert unused_warning(streamed).endswith(
+        "odd: 1 joint state without the hip joints, 1 unknown ground-truth label, 1 joint sample with a repeated "
+        "stamp, 40 joint samples without a fresh load")

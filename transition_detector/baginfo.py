@@ -135,7 +135,7 @@ def _read_file(path: Path, contents: BagContents, accs: dict[str, _Acc], span: l
             acc.type_name = schemas[sid].name
 
 
-def _metadata(files: list[Path]) -> tuple[dict, list[str], int]:
+def listed_metadata(files: list[Path]) -> tuple[dict, list[str], int]:
     """From each part's metadata.yaml: topic -> (type, count), storage ids and distros, parts without one."""
     listed: dict[str, list] = {}
     ids: list[str] = []
@@ -171,7 +171,7 @@ def bag_info(path: str | Path) -> BagInfo:
     span: list = [None, None, 0]  # first and last receive time, messages
     for f in files:
         _read_file(f, contents, accs, span)
-    listed, ids, missing = _metadata(files)
+    listed, ids, missing = listed_metadata(files)
     for name, (typ, _n) in listed.items():
         acc = accs.setdefault(name, _Acc())
         acc.type_name = acc.type_name or typ

@@ -18,7 +18,11 @@ at all).  Each ``.mcap`` file is read record by record:
   whose header is consistent; a message that does not decode is counted per
   topic in ``BagContents.bad_messages``;
 * every skipped region is one line in ``BagContents.skipped`` (file, byte
-  offset, what), carried into ``Recording.meta["skipped"]``.
+  offset, what), carried into ``Recording.meta["skipped"]``;
+* what is read but cannot be used is counted too (``BagContents.bad_joint_msgs``,
+  ``unknown_labels``; the samples pairing drops): every count is in the
+  Recording's ``meta`` (:func:`bag_to_recording`) and :attr:`BagStream.meta`
+  alike, and ``evaluate`` reports them per bag.
 
 Writing (:class:`BagWriter`, the recorder's): rosbags' writer with chunk CRCs,
 schemas and channels in a chunk of their own, and a footer after every chunk,
@@ -85,7 +89,8 @@ class BagContents:
     skipped: list[str] = field(default_factory=list)     # one line per unreadable region
     bad_messages: dict[str, int] = field(default_factory=dict)  # topic -> messages that did not decode
     chunks_read: int = 0
-    bad_joint_msgs: int = 0
+    bad_joint_msgs: int = 0     # joint-state messages without the two hip joints
+    unknown_labels: int = 0     # ground-truth labels that name no mode (ignored)
 
     def count_bad(self, topic: str) -> None:
         """One more message of ``topic`` that did not decode (kept in :attr:`bad_messages`)."""
@@ -499,6 +504,8 @@ def read_bag(path: str | Path) -> BagContents:
                 mode = _label(m)
                 if mode is not None:
                     (out.truth if topic == TRUTH_TOPIC else out.live_modes).append((log_ns, mode))
+                elif topic == TRUTH_TOPIC:
+                    out.unknown_labels += 1
             elif topic == TRANSITION_TOPIC:
                 lt = _live_transition(out, m, log_ns)
                 if lt is not None:
@@ -528,7 +535,8 @@ def bag_to_recording(bag: BagContents, load_max_age_s: float = LOAD_MAX_AGE_S) -
         keep &= ok
         loads.append(values)
     # duplicate stamps: the node's core rejects the repeat, so does the replay
-    keep[1:] &= np.diff(ns) > 0
+    repeated = np.diff(ns) == 0
+    keep[1:] &= ~repeated
     t0 = int(ns[keep][0]) if keep.any() else int(ns[0])
     ns_k = ns[keep]
     t = (ns_k - t0) * 1e-9
@@ -543,10 +551,20 @@ def bag_to_recording(bag: BagContents, load_max_age_s: float = LOAD_MAX_AGE_S) -
     return Recording(t, th[:, 0], th[:, 1], loads[0][keep], loads[1][keep], mode=mode, name=bag.path.name,
                      subject=bag.path.name,
                      meta={"source": "rosbag2", "t0_ns": t0, "stamps_ns": ns_k,
-                           "skipped_stale_load": int((~keep).sum()), "truncated": list(bag.truncated),
-                           "skipped": list(bag.skipped), "bad_messages": dict(bag.bad_messages),
+                           **_loss_meta(bag, int((~keep).sum()), int(repeated.sum())),
                            "live_recorded": TRANSITION_TOPIC in bag.topics or MODE_TOPIC in bag.topics,
                            "live_transitions": [(x.stamp_ns, x.name) for x in bag.live_transitions]})
+
+
+def _loss_meta(bag: BagContents, dropped: int, repeated: int) -> dict:
+    """What a Recording's ``meta`` says was read but not used: ``skipped_stale_load`` joint samples dropped
+    in pairing (``repeated`` of them for a stamp equal to the one before, the rest for a load missing or older
+    than ``load_max_age_s``), the files cut short, the skipped regions, the messages that did not decode per
+    topic, the joint states without the hip joints, the unknown labels, and the messages read per topic."""
+    return {"skipped_stale_load": dropped, "skipped_repeated_stamp": repeated, "truncated": list(bag.truncated),
+            "skipped": list(bag.skipped), "bad_messages": dict(bag.bad_messages),
+            "bad_joint_messages": bag.bad_joint_msgs, "unknown_labels": bag.unknown_labels,
+            "topics": dict(bag.topics)}
 
 
 def compare_live(rec: Recording, offline: list) -> dict:
@@ -624,7 +642,7 @@ class BagStream:
         self.loads: tuple[list, list] = ([], [])  # heaps of (stamp, seq, N) not yet paired
         self.cur: list = [None, None]            # per foot the latest load at or before the last sample
         self.n_loads = [0, 0]
-        self.n_joints = self.seq = self.stale = 0
+        self.n_joints = self.seq = self.stale = self.repeated = 0
         self.max_log = -math.inf
         self.last_ns = self.t0 = None            # stamp of the last sample let go; of the first kept
         self.floor_ns = -math.inf                # loads paired early (hold_max) reach up to this stamp
@@ -676,6 +694,8 @@ class BagStream:
             mode = _label(m)
             if mode is not None:
                 self._truth(log_ns, mode)
+            else:
+                out.unknown_labels += 1
         elif topic == TRANSITION_TOPIC:
             lt = _live_transition(out, m, log_ns)
             if lt is not None:
@@ -731,6 +751,7 @@ class BagStream:
             ok = ok and cur is not None and ns - cur[0] <= self.max_age
         if dup or not ok:
             self.stale += 1
+            self.repeated += dup
             return None
         if self.t0 is None:
             self.t0 = ns
@@ -761,9 +782,7 @@ class BagStream:
         out = self.out
         if not self.n_joints or not all(self.n_loads) or self.t0 is None:
             raise NotStreamable("no sample to replay: bag_to_recording says why")
-        self.meta = {"source": "rosbag2", "t0_ns": self.t0, "skipped_stale_load": self.stale,
-                     "truncated": list(out.truncated), "skipped": list(out.skipped),
-                     "bad_messages": dict(out.bad_messages),
+        self.meta = {"source": "rosbag2", "t0_ns": self.t0, **_loss_meta(out, self.stale, self.repeated),
                      "live_recorded": TRANSITION_TOPIC in out.topics or MODE_TOPIC in out.topics,
                      "live_transitions": [(x.stamp_ns, x.name) for x in out.live_transitions]}
 

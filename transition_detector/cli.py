@@ -119,8 +119,10 @@ def _add_evaluate(sub) -> None:
                    help="override a detector: parameter, e.g. --set adapt_min_strides=0 (repeatable)")
     e.add_argument("--window", nargs=2, type=_finite, metavar=("BEFORE", "AFTER"), default=None,
                    help="tolerance around each labelled change, s (default 1.0 1.5)")
-    e.add_argument("--json", metavar="PATH", help="write the scores as JSON ('-' for stdout)")
-    e.add_argument("--plot", metavar="PNG", help="draw angles, loads, events and modes")
+    e.add_argument("--json", metavar="PATH", help="write the scores as JSON ('-' for stdout); per bag, what it "
+                   "held that could not be used, by reason: per_recording[].unused")
+    e.add_argument("--plot", metavar="PNG", help="draw angles, loads, events and modes; reads each recording "
+                   "whole (without --plot a CSV or bag is streamed row by row in bounded memory, same scores)")
     e.add_argument("--compare-backends", action="store_true",
                    help="also run the other back end and check every event is identical")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -392,7 +394,7 @@ def _evaluate(args) -> int:
 
     items, n, source = evaluation_items(args.inputs, synthetic=args.synthetic, seed=args.seed, rate=args.rate,
                                         rom_range=args.rom_range, warmup=args.warmup)
-    plots = ReplayPlots(args.plot) if args.plot else None
+    plots = ReplayPlots(args.plot, backend=args.backend) if args.plot else None
     run = evaluate(items, n, source, backend=args.backend, config=args.config, overrides=_overrides(args.set),
                    window=args.window, compare_backends=args.compare_backends, plotter=plots, quiet=args.quiet,
                    jobs=args.jobs)

@@ -16,7 +16,7 @@ from typing import Callable, Iterable, Sequence
 from .errors import TransitionDetectorError
 
 __all__ = ["TrainRun", "train_to_folder", "EvaluationRun", "evaluation_items", "FileItem", "evaluate", "crossval",
-           "simulate_to_csv", "OfflineDemo", "offline_demo", "parse_shifts"]
+           "simulate_to_csv", "OfflineDemo", "offline_demo", "parse_shifts", "bag_unused", "UNUSED_COUNTS"]
 
 
 def parse_shifts(text: str, what: str) -> list[float]:
@@ -291,6 +291,48 @@ def _live(rec, rep, entry: dict, window) -> tuple[object, bool]:
     return score(rec, dets, live_mode, window=window), cmp["identical"]
 
 
+#: the counts of :func:`bag_unused`, by reason (the keys of the JSON's ``per_recording[].unused``)
+UNUSED_COUNTS = ("files_cut_short", "regions_skipped", "messages_undecodable", "messages_short_of_metadata",
+                 "joint_states_without_hip_joints", "unknown_labels", "samples_repeated_stamp",
+                 "samples_without_fresh_load")
+
+
+def _listed(path: Path | None, problems: list[str]) -> dict[str, int]:
+    """Per topic the message count the bag's ``metadata.yaml`` files list (none without them); an unreadable
+    one is a line in ``problems``."""
+    from .baginfo import listed_metadata
+    from .bagio import _mcap_files
+    from .errors import RecordingError
+
+    if path is None:
+        return {}
+    try:
+        listed = listed_metadata(_mcap_files(path))[0]
+    except RecordingError as err:
+        problems.append(str(err))
+        return {}
+    return {t: n for t, (_type, n) in listed.items()}
+
+
+def bag_unused(meta: dict, path: Path | None = None) -> dict:
+    """What a bag (a Recording's or :class:`~transition_detector.bagio.BagStream`'s ``meta``) held that
+    ``evaluate`` could not use, counted by reason (:data:`UNUSED_COUNTS`; per topic for messages), with
+    ``problems``: the lines ``bag-info`` prints for the same damage.  With the bag's ``path``, the messages
+    it holds are also checked against what its ``metadata.yaml`` lists, as ``bag-info`` does."""
+    problems = [f"{name}: file cut short (no footer)" for name in meta["truncated"]] + list(meta["skipped"])
+    bad = dict(sorted(meta["bad_messages"].items()))
+    problems += [f"{t}: {n} messages did not decode" for t, n in bad.items()]
+    listed, read = _listed(path, problems), meta.get("topics", {})
+    short = {t: n - read.get(t, 0) for t, n in sorted(listed.items()) if read.get(t, 0) < n}
+    if short:
+        problems.append("fewer messages than metadata.yaml lists: "
+                        + ", ".join(f"{t} {read.get(t, 0)} of {listed[t]}" for t in short))
+    repeated = meta.get("skipped_repeated_stamp", 0)
+    counts = (len(meta["truncated"]), len(meta["skipped"]), bad, short, meta.get("bad_joint_messages", 0),
+              meta.get("unknown_labels", 0), repeated, meta["skipped_stale_load"] - repeated)
+    return {**dict(zip(UNUSED_COUNTS, counts)), "problems": problems}
+
+
 def _same_events(rep, rep2) -> bool:
     return [tuple(t) for t in rep.transitions] == [tuple(t) for t in rep2.transitions] and bool(
         (rep.mode == rep2.mode).all())
@@ -339,6 +381,8 @@ def _stream_one(path: Path, det, other, window) -> _Evaluated | None:
         if meta.get("truncated"):
             entry["truncated_files"] = meta["truncated"]
         out.live_score, out.live_same = res.live_score, entry["live"]["identical"]
+    if meta.get("source") == "rosbag2":
+        entry["unused"] = bag_unused(meta, path)
     return out
 
 
@@ -356,10 +400,12 @@ def _evaluate_one(item, det, other, window, plotter=None, n: int = 1, stream: bo
     res = _Evaluated(rec.name, score(rec, rep.transitions, rep.mode, window=window), _recording_entry(rec, rep))
     if rec.meta.get("live_recorded"):
         res.live_score, res.live_same = _live(rec, rep, res.entry, window)
+    if rec.meta.get("source") == "rosbag2":
+        res.entry["unused"] = bag_unused(rec.meta, item.path if isinstance(item, FileItem) else None)
     if other is not None:
         res.backends_same = _same_events(rep, replay(rec, other))
     if plotter is not None:
-        plotter(rec, rep, n, det.config.events.sit_boundary_deg)
+        plotter(rec, rep, n, det.config.events.sit_boundary_deg, score=res.score)
     return res
 
 
@@ -419,7 +465,8 @@ def evaluate(items: Iterable, n: int, source: str, backend: str = "threshold", c
     (:class:`FileItem`) is read, replayed and scored row by row in bounded memory, with the very same results
     (``run.streamed`` names them); a plot needs the whole recording, so with a ``plotter`` each is read
     whole, as are Camargo trials, synthetic subjects and bags whose order a stream cannot vouch for
-    (:class:`~transition_detector.bagio.BagStream`)."""
+    (:class:`~transition_detector.bagio.BagStream`).  Each bag's ``per_recording`` entry says what it held
+    that could not be used (``unused``: :func:`bag_unused`), the same on both paths."""
     from .detector import Detector
     from .evaluation import DEFAULT_WINDOW, merge_scores
     from .sources import Progress

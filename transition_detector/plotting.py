@@ -81,22 +81,18 @@ class ReplayPlots:
     """:func:`plot_replay` for each replay of an evaluation, up to ``limit`` pictures; with more than one
     recording, each picture is named ``<stem>-<recording><suffix>``."""
 
-    def __init__(self, path: str | Path, limit: int = 20, backend: str = "threshold",
-                 window: tuple[float, float] | None = None) -> None:
+    def __init__(self, path: str | Path, limit: int = 20, backend: str = "threshold") -> None:
         self.path = Path(path)
         self.limit = limit
         self.backend = backend
-        self.window = window
         self.paths: list[Path] = []
 
-    def title(self, rec, rep) -> str:
-        """The recording, the back end and, if it is labelled, its scores in the evaluation's window."""
+    def title(self, rec, rep, s=None) -> str:
+        """The recording, the back end and, if it is labelled and ``s`` (its
+        :class:`~transition_detector.evaluation.Score`) is given, its scores."""
         head = f"{rec.name}: {self.backend} back end"
-        if rec.mode is None:
-            return f"{head}, {len(rep.transitions)} transitions (no labels)"
-        from .evaluation import DEFAULT_WINDOW, score
-
-        s = score(rec, rep.transitions, rep.mode, window=self.window or DEFAULT_WINDOW)
+        if rec.mode is None or s is None:
+            return f"{head}, {len(rep.transitions)} transitions" + (" (no labels)" if rec.mode is None else "")
         found = sum(p.detected for p in s.per.values())
         labelled = sum(p.labelled for p in s.per.values())
         steady = f", steady-state mode {100.0 * s.steady_correct / s.steady_samples:.1f} %" if s.steady_samples else ""
@@ -105,13 +101,14 @@ class ReplayPlots:
     def wants_more(self) -> bool:
         return len(self.paths) < self.limit
 
-    def __call__(self, rec, rep, n: int, sit_boundary_deg: float | None = None) -> None:
+    def __call__(self, rec, rep, n: int, sit_boundary_deg: float | None = None, score=None) -> None:
         if not self.wants_more():
             return
         p = self.path
         if n > 1:
             p = p.with_name(f"{p.stem}-{rec.name}{p.suffix or '.png'}")
-        self.paths.append(plot_replay(rec, rep, p, title=self.title(rec, rep), sit_boundary_deg=sit_boundary_deg))
+        title = self.title(rec, rep, score)
+        self.paths.append(plot_replay(rec, rep, p, title=title, sit_boundary_deg=sit_boundary_deg))
 
 
 def save_figure(fig, path, dpi: int = 110) -> Path:

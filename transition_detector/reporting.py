@@ -16,7 +16,8 @@ from ._atomic import atomic_write
 from .training import ALGORITHMS
 
 __all__ = ["score_table", "print_evaluation", "training_report", "write_training_report", "crossval_table",
-           "evaluation_lines", "demo_detection_line", "benchmark_table", "interval_text"]
+           "evaluation_lines", "demo_detection_line", "benchmark_table", "interval_text", "unused_text",
+           "unused_warning"]
 
 
 # -- scores ---------------------------------------------------------------------
@@ -48,6 +49,70 @@ def score_table(score) -> str:
     return "\n".join(lines)
 
 
+#: how :func:`unused_text` names each count of :func:`transition_detector.pipeline.bag_unused` (one, several)
+_UNUSED_WORDS = {
+    "files_cut_short": ("file cut short", "files cut short"),
+    "regions_skipped": ("damaged region skipped", "damaged regions skipped"),
+    "messages_undecodable": ("message that did not decode", "messages that did not decode"),
+    "messages_short_of_metadata": ("message fewer than metadata.yaml lists", "messages fewer than metadata.yaml lists"),
+    "joint_states_without_hip_joints": ("joint state without the hip joints", "joint states without the hip joints"),
+    "unknown_labels": ("unknown ground-truth label", "unknown ground-truth labels"),
+    "samples_repeated_stamp": ("joint sample with a repeated stamp", "joint samples with a repeated stamp"),
+    "samples_without_fresh_load": ("joint sample without a fresh load", "joint samples without a fresh load"),
+}
+
+
+def unused_text(unused: dict, per_topic: bool = True) -> str:
+    """A bag's ``per_recording[].unused`` as one phrase: each non-zero count with its reason (and, with
+    ``per_topic``, the messages per topic), or ``nothing``."""
+    parts = []
+    for key, (one, many) in _UNUSED_WORDS.items():
+        v = unused.get(key) or 0
+        n = sum(v.values()) if isinstance(v, dict) else v
+        if n:
+            topics = " (" + ", ".join(f"{t} {k}" for t, k in v.items()) + ")" if per_topic and isinstance(v, dict) \
+                else ""
+            parts.append(f"{n} {one if n == 1 else many}{topics}")
+    if not parts and unused.get("problems"):  # e.g. a metadata.yaml that does not parse
+        parts = list(unused["problems"])
+    return ", ".join(parts) or "nothing"
+
+
+def _bags_unused(run, per_topic: bool = True) -> tuple[list[tuple[str, str]], list[str]]:
+    """``([(bag, what it could not use)], [bags that used everything])`` in input order."""
+    lossy, clean = [], []
+    for e in run.per_recording:
+        if "unused" in e:
+            text = unused_text(e["unused"], per_topic)
+            if text == "nothing":
+                clean.append(e["recording"])
+            else:
+                lossy.append((e["recording"], text))
+    return lossy, clean
+
+
+def _unused_lines(run) -> list[str]:
+    lossy, clean = _bags_unused(run)
+    if not lossy and not clean:
+        return []
+    lines = ["read from the bags but not used (JSON: per_recording[].unused):"]
+    lines += [f"  {name}: {text}" for name, text in lossy]
+    if clean:
+        more = ", ..." if len(clean) > 6 else ""
+        lines.append(f"  nothing, in {len(clean)} bag(s): " + ", ".join(clean[:6]) + more)
+    return lines
+
+
+def unused_warning(run) -> str | None:
+    """The one-line warning ``evaluate`` prints on stderr when a bag held anything it could not use."""
+    lossy, clean = _bags_unused(run, per_topic=False)
+    if not lossy:
+        return None
+    named = "; ".join(f"{name}: {text}" for name, text in lossy[:6]) + ("; ..." if len(lossy) > 6 else "")
+    return (f"transition-detector evaluate: warning: {len(lossy)} of {len(lossy) + len(clean)} bag(s) held "
+            f"what could not be used: {named}")
+
+
 def evaluation_lines(run) -> list[str]:
     """What ``evaluate`` prints about an :class:`~transition_detector.pipeline.EvaluationRun`."""
     lines = [f"source: {run.source}; back end {run.backend}; config {run.config_source}", score_table(run.total)]
@@ -61,7 +126,7 @@ def evaluation_lines(run) -> list[str]:
         lines.append("live and replayed detection: " + (
             "agree event for event (same transitions, same sample stamps)" if not run.live_mismatches
             else "DIFFER on " + ", ".join(run.live_mismatches)))
-    return lines
+    return lines + _unused_lines(run)
 
 
 def print_evaluation(run, json_path: str | None = None, plots: list | tuple = ()) -> int:
@@ -79,6 +144,9 @@ def print_evaluation(run, json_path: str | None = None, plots: list | tuple = ()
         print(f"wrote {json_path}")
     for p in plots:
         say(f"plot {p}")
+    warning = unused_warning(run)
+    if warning:
+        print(warning, file=sys.stderr)
     return run.returncode
 
 
@@ -326,12 +394,39 @@ def _bench_scaling_lines(res: dict) -> list[str]:
         L.append(f"  {r['kind']:<13} {r['recording_s'] / 60:7.1f} min {r['samples']:11d} {r['wall_s']:8.1f} "
                  f"{r['cpu_s']:6.1f} {r['cpu_ns_per_sample']:14.0f}  {r['peak_rss_mb']:7.1f} "
                  f"({r['rss_at_start_mb']:.1f})")
+    L += _bench_evaluate_file_lines(sc.get("evaluate_file") or [])
     j = sc["evaluate_jobs"]
     many = j[f"jobs_{j['cores']}_s"]
     L.append(f"evaluate --synthetic {j['subjects']} (load average {j['load_average_before']:.1f}): "
              f"--jobs 1 {j['jobs_1_s']:.1f} s, --jobs {j['cores']} "
              f"{many:.1f} s ({j['speedup']:.2f}x), identical results: "
              f"{'yes' if j['identical'] else 'NO'}")
+    return L
+
+
+def _bench_evaluate_file_lines(rows: list) -> list[str]:
+    """``scaling.evaluate_file`` (:func:`transition_detector.benchmark.bench_evaluate_files`) as plain text:
+    per generated file, ``evaluate FILE`` streamed and read whole, and whether both gave the same JSON."""
+    if not rows:
+        return []
+    L = ["", "evaluate FILE, streamed (no --plot) and read whole (1 kHz, each run in a fresh process):",
+         f"  {'kind':<5} {'length':>9} {'samples':>11} {'file MB':>8}   streamed wall s  CPU s  peak RSS MB (before)"
+         "   whole wall s  CPU s  peak RSS MB (before)  same JSON"]
+    for r in rows:
+        cells = []
+        for how, width in (("streamed", 15), ("whole", 12)):
+            x = r.get(how) or {"error": "not run"}
+            if "error" in x:
+                last = (x["error"].strip().splitlines() or ["?"])[-1]
+                cells.append(f"{'error: ' + last:<{width + 29}}")
+                continue
+            rss = f"{x['peak_rss_mb']:.1f} ({x['rss_at_start_mb']:.1f})"
+            cells.append(f"{x['wall_s']:{width}.1f}{x['cpu_s']:7.1f}  {rss:<20}")
+        same = {True: "yes", False: "NO"}.get(r.get("identical_json"), "-")
+        if "error" not in (r.get("streamed") or {"error": 1}) and not r["streamed"].get("streamed"):
+            same += " (the streamed run read it whole)"
+        L.append(f"  {r['kind']:<5} {r['recording_s'] / 60:5.1f} min {r['rows']:11d} {r['file_mb']:8.1f}   "
+                 f"{cells[0]}   {cells[1]}  {same}")
     return L
 
 
