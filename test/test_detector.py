@@ -492,3 +492,35 @@ def test_in_a_descent_a_foot_leaves_a_stair_with_its_thigh_flexed_and_the_floor_
     assert len(inside) > 50 and len(level) > 300
     assert min(inside) > cut + 10.0, min(inside)
     assert np.median(level) < cut - 5.0, np.median(level)
+
+
+@pytest.mark.parametrize("back_s", [0.15, 0.2])
+def test_a_clock_stepped_back_past_clock_back_s_is_a_clock_jump_whatever_max_gap_s(back_s):
+    """A stamp 0.15-0.2 s before the previous one is a clock step (max_gap_s, now 0.25 s, is for gaps forward):
+    a few samples held back and a clock_jump named, not 0.2 s of data dropped as late samples."""
+    rec = simulate("stand:2,walk:8", Subject(name="c", rate_hz=200.0), seed=2)
+    det = Detector.from_yaml()
+    k = int(np.searchsorted(rec.t_s, 6.0))
+    for i, row in enumerate(rec.rows()):
+        det.update(row[0] - (back_s if i >= k else 0.0), *row[1:])
+    assert det.fault_counts["clock_jump"] >= 1
+    assert det.rejected["time_not_increasing"] <= 2, det.rejected
+    assert det.fault_counts["encoder_left_spike"] == det.fault_counts["encoder_right_spike"] == 0
+
+
+def test_a_seated_wearer_resting_one_foot_off_the_floor_names_no_insole():
+    """The no-flight rule is for gait: seated, one foot up on a rung while the other is lifted and put back
+    (a heel strike after a short 'swing') is no insole fault."""
+    rec = simulate("stand:2,sit:16,stand:2", Subject(name="s", rate_hz=200.0), seed=4)
+    t = rec.t_s
+    lr, ll = rec.load_right_n.copy(), rec.load_left_n.copy()
+    thl = rec.thigh_left_deg.copy()
+    lr[(t >= 6.0) & (t < 14.0)] = 0.0
+    ll[(t >= 9.0) & (t < 9.5)] = 0.0
+    thl += 5.0 * np.sin(np.pi * np.clip((t - 9.0) / 0.5, 0.0, 1.0))
+    det = Detector.from_yaml()
+    named = set()
+    for row in _rec_like(rec, load_left_n=ll, load_right_n=lr, thigh_left_deg=thl).rows():
+        det.update(*row)
+        named |= set(det.active_faults)
+    assert det.mode is Mode.WALK and not named, named

@@ -334,3 +334,10 @@ def test_main_writes_the_files_and_refuses_a_bad_thresholds_file(tmp_path, capsy
     bad.write_text("detector: {velocity_tau_s: 99}\n")
     assert main(["--config", str(bad), "--out", str(tmp_path / "p")]) == 2
     assert "velocity_tau_s" in capsys.readouterr().err
+
+
+def test_the_clock_step_tolerance_is_the_cores(tmp_path):
+    from transition_detector.detector import CLOCK_BACK_S
+
+    c_path, _ = export_c(None, tmp_path)
+    assert f"#define TD_CLOCK_BACK_S {CLOCK_BACK_S!r} " in c_path.read_text()

@@ -53,6 +53,10 @@ _STAIRS = (Mode.STAIR_ASCENT, Mode.STAIR_DESCENT)
 
 _RISE = 8  # internal: the thigh left the learnt seated angle (becomes a CROSS after gating)
 _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a stance)
+#: A stamp this far before the previous one is a clock step (``clock_jump``), not a late sample
+#: (``time_not_increasing``); fixed, so that bridging longer gaps (``max_gap_s``) leaves it alone.
+CLOCK_BACK_S = 0.1
+_GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this large is gait, not a foot shuffle
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
@@ -664,10 +668,16 @@ class Detector:
 
     def _airborne_other(self, t_s: float, evl: int, evr: int) -> bool:
         """Walking has no flight phase: a heel strike whose other foot has read airborne since before this
-        foot's swing began shows that insole dead (named ``zero``/``stuck`` now, until its load moves)."""
+        foot's swing began shows that insole dead (named ``zero``/``stuck`` now, until its load moves).
+        Only for a gait stride (this thigh moved ``_GAIT_STRIDE_DEG`` from stance to swing) and not while
+        seated, where a foot may rest off the floor while the other shifts."""
+        if self._mode is Mode.SIT:
+            return False
         named = False
+        stride = _GAIT_STRIDE_DEG * self._scale
         for leg, other, ev in ((self._left, self._right, evl), (self._right, self._left, evr)):
-            if ev & _HS and not (other.contact or other.dead) and other.t_change < leg.t_swing:
+            if ev & _HS and not (other.contact or other.dead) and other.t_change < leg.t_swing \
+                    and leg.rom >= stride:
                 other.flag = "zero" if other.anchor < other._off else "stuck"
                 other.t_flag = t_s
                 other.dead = True
@@ -946,7 +956,7 @@ class Detector:
         else:
             self._jump_n = 1
         self._jump_t = t_s
-        if t_s - self._t > self._max_jump or t_s - self._t < -self._max_gap:
+        if t_s - self._t > self._max_jump or t_s - self._t < -CLOCK_BACK_S:
             self._fault("clock_jump", t_s)
             if self._jump_n >= 3:  # the data continue from the new time: a clock step, not a bad stamp
                 self._jump_t = math.nan

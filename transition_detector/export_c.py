@@ -549,6 +549,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_ADAPT_KEEP 256
 #define TD_SPIKE_PERSIST_S 0.05
 #define TD_LEVEL_CONTRA_DEG (-6.0)
+#define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
+#define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
 
 /* parameters */
 @PARAMS@
@@ -761,8 +763,11 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
 
 /* _Detector._airborne_other: no flight phase in walking; a heel strike whose other foot has read airborne
  * since before this foot's swing began shows that insole dead until its load moves */
-static int td_airborne_other(double t, int ev, const td_leg *g, td_leg *o) {
-    if ((ev & TD_HS) && !(o->contact || o->dead) && o->t_change < g->t_swing) {
+static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *g, td_leg *o) {
+    if (s->mode == TD_SIT)
+        return 0;
+    if ((ev & TD_HS) && !(o->contact || o->dead) && o->t_change < g->t_swing &&
+        g->rom >= TD_GAIT_STRIDE_DEG * s->scale) {
         o->flagged = 1;
         o->t_flag = t;
         o->dead = 1;
@@ -962,7 +967,7 @@ static int td_time_fault(td_state *s, double t) {
     else
         s->jump_n = 1;
     s->jump_t = t;
-    if (t - s->t > P_MAX_JUMP || t - s->t < -P_MAX_GAP) {
+    if (t - s->t > P_MAX_JUMP || t - s->t < -TD_CLOCK_BACK_S) {
         td_fault(s, TD_FAULT_CLOCK_JUMP, t);
         if (s->jump_n >= 3) {
             s->jump_t = NAN;
@@ -1129,8 +1134,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         evr = td_gate_cross(t, evr, R, L);
     }
     if ((evl | evr) & TD_HS) {
-        int named = td_airborne_other(t, evl, L, R); /* left first, as detector.py */
-        named |= td_airborne_other(t, evr, R, L);
+        int named = td_airborne_other(s, t, evl, L, R); /* left first, as detector.py */
+        named |= td_airborne_other(s, t, evr, R, L);
         if (named) {
             lc = L->contact || L->dead;
             rc = R->contact || R->dead;

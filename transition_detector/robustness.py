@@ -284,9 +284,16 @@ def plot_curve(rows: Sequence[dict], png_path) -> Path:
 # -- faults -------------------------------------------------------------------------------
 def expected_fault_name(entry: dict) -> str:
     """The ``det.active_faults`` name that reports one ``meta["faults"]`` entry:
-    ``insole_<leg>_stuck``, ``insole_<leg>_zero``, ``encoder_<leg>_spike`` or ``dropout``."""
+    ``insole_<leg>_stuck``, ``insole_<leg>_zero``, ``encoder_<leg>_spike`` or ``dropout``.  An insole stuck
+    below the default ``contact_off_n`` (the stuck scenario starting in a swing: ~0 N) reads as a zero one,
+    and is reported as one."""
+    from .config import PARAMETERS
+
     kind, leg = entry["kind"], entry.get("leg")
     if kind == "stuck_insole":
+        value = entry.get("parameters", {}).get("value_n")
+        if value is not None and value < PARAMETERS["contact_off_n"].default:
+            return f"insole_{leg}_zero"
         return f"insole_{leg}_stuck"
     if kind == "zero_insole":
         return f"insole_{leg}_zero"

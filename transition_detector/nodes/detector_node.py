@@ -99,7 +99,7 @@ from msg_bridge.contract import ICF_TOPIC, MODE_ID_TOPIC
 from msg_bridge.qos import DEBUG
 from transition_detector.classifiers import Backend
 from transition_detector.config import FLAGS, PARAMETERS, load_config
-from transition_detector.detector import Detector
+from transition_detector.detector import CLOCK_BACK_S, Detector
 from transition_detector.modes import TRANSITIONS, Mode
 from transition_detector.pairing import HISTORY, LOAD_MAX_AGE_S, load_at, stamp_s
 from transition_detector.nodes import waitset
@@ -245,6 +245,7 @@ class DetectorNode(LifecycleNode):
         self.max_age_ns = int(self.load_max_age_s * 1e9)
         self.wait_ns = int(self.load_wait_s * 1e9)
         self.max_gap_ns = int(ev.max_gap_s * 1e9)
+        self.back_ns = int(CLOCK_BACK_S * 1e9)  # a stamp this far back is a clock step, as in the core
         self.adopt_ns = int(max(ev.resync_s, ev.max_gap_s) * 1e9)
         self._reset_stream()
         self.mode_pub = self.create_publisher(String, MODE_TOPIC, LATCHED)
@@ -403,7 +404,7 @@ class DetectorNode(LifecycleNode):
         last = self.last_ns
         if last is not None:
             d = ns - last
-            if d > _JUMP_SLACK_NS + _PACE * (now - self.last_recv) or d < -self.max_gap_ns:
+            if d > _JUMP_SLACK_NS + _PACE * (now - self.last_recv) or d < -self.back_ns:
                 self._hold(ns, thl, thr, now)
                 return
             if self.held:  # the old time base goes on: what was held was a glitch
