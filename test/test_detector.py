@@ -524,3 +524,26 @@ def test_a_seated_wearer_resting_one_foot_off_the_floor_names_no_insole():
         det.update(*row)
         named |= set(det.active_faults)
     assert det.mode is Mode.WALK and not named, named
+
+
+def test_with_both_insoles_live_a_descent_is_not_ended_at_a_toe_off():
+    """At a real trailing toe-off the thigh can come near vertical or just behind it (the pelvis is already
+    over the lower step): with both insoles read, only the other foot's heel strike (contra_hs) ends a
+    descent.  Each toe-off inside the flight here reads its thigh 35 deg further back (10-20 deg behind standing)."""
+    rec = simulate("stand:2,walk:6,stairs_down:16,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=5)
+    t = rec.t_s
+    sd = np.flatnonzero(rec.mode == int(Mode.STAIR_DESCENT))
+    t0, t1 = t[sd[0]] + 1.5, t[sd[-1]] - 1.5
+    th = {"left": rec.thigh_left_deg.copy(), "right": rec.thigh_right_deg.copy()}
+    bumps = 0
+    for leg, load in (("left", rec.load_left_n), ("right", rec.load_right_n)):
+        off = np.flatnonzero((load[:-1] >= 20.0) & (load[1:] < 20.0)) + 1
+        for i in off[(t[off] > t0) & (t[off] < t1)]:
+            w = np.clip(1.0 - np.abs(t - t[i]) / 0.12, 0.0, 1.0)
+            th[leg] -= 35.0 * w
+            bumps += 1
+    bent = _rec_like(rec, thigh_left_deg=th["left"], thigh_right_deg=th["right"])
+    trs = replay(bent, Detector.from_yaml()).transitions
+    assert bumps >= 6
+    assert [tr.name for tr in trs if "descent" in tr.name] == ["walk_to_stair_descent", "stair_descent_to_walk"], trs
+    assert all(tr.feature != "to_angle" for tr in trs)

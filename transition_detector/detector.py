@@ -662,7 +662,7 @@ class Detector:
             tr = self._level_step(t_s, left if evl & _HS else right)
             if tr is not None:
                 return tr
-        if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO:
+        if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO and (left.dead or right.dead):
             return self._level_toe_off(t_s, left if evl & _TO else right)
         return None
 
@@ -687,7 +687,9 @@ class Detector:
     def _level_toe_off(self, t_s: float, leg: _Leg) -> Transition | None:
         """In a descent, a foot leaves a stair with its thigh flexed (the body is lowered over it); a foot
         that leaves the ground with its thigh behind the standing angle walked on the level: back to walk.
-        It reads one foot and its own thigh, so it still ends a descent when the other insole is dead."""
+        It reads one foot and its own thigh, so it ends a descent when the other insole is dead, and only
+        then: at a real trailing toe-off the thigh can come near vertical (the pelvis already over the lower
+        step), much closer to the cut than at the other foot's heel strike, which the level step reads."""
         x = (leg.theta_to - leg.ref) / self._scale
         cut = self._level_contra[Mode.STAIR_DESCENT]
         if x <= cut and not (self._one_step and leg.t_hs <= self._t_last):

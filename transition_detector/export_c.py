@@ -1155,7 +1155,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if ((evl & TD_HS) ? td_level_step(s, t, L, TD_LEFT, out) : td_level_step(s, t, R, TD_RIGHT, out))
             return 1;
     }
-    if (s->mode == TD_STAIR_DESCENT && ((evl | evr) & TD_TO))
+    if (s->mode == TD_STAIR_DESCENT && ((evl | evr) & TD_TO) && (L->dead || R->dead))
         return (evl & TD_TO) ? td_level_toe_off(s, t, L, TD_LEFT, out) : td_level_toe_off(s, t, R, TD_RIGHT, out);
     return 0;
 }
