@@ -50,7 +50,7 @@ Stamps the node does not trust (before the core sees them):
 * a jump: a joint sample stamped further ahead of the last one than the data
   can have run meanwhile (``_JUMP_SLACK_S`` plus ``_PACE`` times the wall time
   since that sample arrived: replays up to 50x real time pass), or more than
-  ``max_gap_s`` behind it.  It is held aside.  If the stream goes on in the old
+  ``CLOCK_BACK_S`` (0.1 s, the core's) behind it.  It is held aside.  If the stream goes on in the old
   time base, the held samples are dropped and counted
   (``rejected_stamp_jump``): a single corrupt stamp costs that one sample.  If
   the stream goes on from the new stamp (the sensor's clock was stepped) for
