@@ -547,3 +547,28 @@ def test_with_both_insoles_live_a_descent_is_not_ended_at_a_toe_off():
     assert bumps >= 6
     assert [tr.name for tr in trs if "descent" in tr.name] == ["walk_to_stair_descent", "stair_descent_to_walk"], trs
     assert all(tr.feature != "to_angle" for tr in trs)
+
+
+def test_two_footed_hops_name_no_insole_and_keep_both_heel_strikes():
+    """Hops and swing-through crutch steps do have a flight phase: both feet leave within a few ms, so the
+    no-flight rule must not read the later landing foot as a dead insole (it would lose that heel strike)."""
+    from transition_detector.modes import EventKind
+
+    rate = 200.0
+    t = np.arange(0.0, 8.0, 1.0 / rate)
+    ll = np.full_like(t, 350.0)
+    lr = np.full_like(t, 350.0)
+    th = np.full_like(t, 5.0)
+    for a in (3.0, 5.0):
+        ll[(t >= a) & (t < a + 0.30)] = 0.0
+        lr[(t >= a - 0.01) & (t < a + 0.32)] = 0.0
+        th = th + 25.0 * np.sin(np.pi * np.clip((t - a + 0.05) / 0.45, 0.0, 1.0)) ** 2
+    det = Detector.from_yaml()
+    hs = []
+    det.set_event_sink(lambda ts, leg, kind, x, f: hs.append(leg) if kind == EventKind.HS else None)
+    named = set()
+    for row in zip(t, th, th + 0.5, ll, lr):
+        det.update(*row)
+        named |= set(det.active_faults)
+    assert not named, named
+    assert hs.count("left") == hs.count("right") == 2, hs

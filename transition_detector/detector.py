@@ -57,6 +57,7 @@ _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a 
 #: (``time_not_increasing``); fixed, so that bridging longer gaps (``max_gap_s``) leaves it alone.
 CLOCK_BACK_S = 0.1
 _GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this large is gait, not a foot shuffle
+_FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
@@ -669,14 +670,15 @@ class Detector:
     def _airborne_other(self, t_s: float, evl: int, evr: int) -> bool:
         """Walking has no flight phase: a heel strike whose other foot has read airborne since before this
         foot's swing began shows that insole dead (named ``zero``/``stuck`` now, until its load moves).
-        Only for a gait stride (this thigh moved ``_GAIT_STRIDE_DEG`` from stance to swing) and not while
-        seated, where a foot may rest off the floor while the other shifts."""
+        Only for a gait stride (this thigh moved ``_GAIT_STRIDE_DEG`` from stance to swing), not while
+        seated, where a foot may rest off the floor while the other shifts, and not when both feet left
+        the ground together (within ``_FLIGHT_LEAD_S``: a two-footed hop, a swing-through crutch step)."""
         if self._mode is Mode.SIT:
             return False
         named = False
         stride = _GAIT_STRIDE_DEG * self._scale
         for leg, other, ev in ((self._left, self._right, evl), (self._right, self._left, evr)):
-            if ev & _HS and not (other.contact or other.dead) and other.t_change < leg.t_swing \
+            if ev & _HS and not (other.contact or other.dead) and other.t_change < leg.t_swing - _FLIGHT_LEAD_S \
                     and leg.rom >= stride:
                 other.flag = "zero" if other.anchor < other._off else "stuck"
                 other.t_flag = t_s

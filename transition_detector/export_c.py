@@ -551,6 +551,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_LEVEL_CONTRA_DEG (-6.0)
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
+#define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
 
 /* parameters */
 @PARAMS@
@@ -766,7 +767,7 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
 static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *g, td_leg *o) {
     if (s->mode == TD_SIT)
         return 0;
-    if ((ev & TD_HS) && !(o->contact || o->dead) && o->t_change < g->t_swing &&
+    if ((ev & TD_HS) && !(o->contact || o->dead) && o->t_change < g->t_swing - TD_FLIGHT_LEAD_S &&
         g->rom >= TD_GAIT_STRIDE_DEG * s->scale) {
         o->flagged = 1;
         o->t_flag = t;
