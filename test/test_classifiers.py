@@ -39,17 +39,19 @@ def test_an_unknown_back_end_is_a_config_error():
         make_decider(load_config(None).classifiers["walk_to_sit"], "fast")
 
 
-def test_the_detectors_prebuilt_nearest_cut_is_nearest_threshold():
-    """Detector reports a transition's cut from ends built once; it must equal ClassifierConfig.nearest_threshold."""
+def test_the_nearest_cut_is_the_one_min_picks():
+    """Detector reports a transition's cut with nearest_end on ends built once per rule; it must pick what
+    min(ends, key=|v - x|) picks, as ClassifierConfig.nearest_threshold always did."""
     import math
 
-    from transition_detector.config import load_config
-    from transition_detector.detector import _nearest
+    from transition_detector.config import load_config, nearest_end
 
     for cfg in load_config(None).classifiers.values():
-        ends = tuple(v for iv in cfg.intervals for v in iv if math.isfinite(v))
+        ends = cfg.cut_ends()
+        assert ends == tuple(v for iv in cfg.intervals for v in iv if math.isfinite(v))
         for x in (-1e9, -50.0, -0.0, 0.0, 0.003, 7.5, 13.8, 44.65, 1e9, math.inf, -math.inf, math.nan):
-            a, b = _nearest(ends, x), cfg.nearest_threshold(x)
+            a, b = nearest_end(ends, x), min(ends, key=lambda v: abs(v - x))
             assert a == b or (a != a and b != b), (cfg, x, a, b)
-    assert _nearest((), 1.0) != _nearest((), 1.0)  # NaN with no finite end
-    assert _nearest((1.0, 3.0), 2.0) == 1.0  # the first of equals, as min() picks
+            assert cfg.nearest_threshold(x) == a or a != a
+    assert nearest_end((), 1.0) != nearest_end((), 1.0)  # NaN with no finite end
+    assert nearest_end((1.0, 3.0), 2.0) == 1.0  # the first of equals, as min() picks

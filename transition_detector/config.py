@@ -12,7 +12,7 @@ import os
 import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Mapping, NamedTuple
+from typing import Any, Mapping, NamedTuple, Sequence
 
 import yaml
 
@@ -334,10 +334,27 @@ class ClassifierConfig:
             clean.append((lo, hi))
         object.__setattr__(self, "intervals", tuple(clean))
 
+    def cut_ends(self) -> tuple[float, ...]:
+        """The finite interval ends, in order: the cuts."""
+        return tuple(v for iv in self.intervals for v in iv if math.isfinite(v))
+
     def nearest_threshold(self, x: float) -> float:
         """The finite interval end nearest to ``x`` (the cut that decided)."""
-        ends = [v for iv in self.intervals for v in iv if math.isfinite(v)]
-        return min(ends, key=lambda v: abs(v - x)) if ends else math.nan
+        return nearest_end(self.cut_ends(), x)
+
+
+def nearest_end(ends: Sequence[float], x: float) -> float:
+    """The end nearest to ``x``, the first of equals (the first end when ``x`` is NaN), as ``min`` picks;
+    NaN if there are none.  The detector calls it on ends built once per rule."""
+    if not ends:
+        return math.nan
+    best = ends[0]
+    gap = abs(best - x)
+    for v in ends[1:]:
+        d = abs(v - x)
+        if d < gap:
+            best, gap = v, d
+    return best
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ from os import PathLike
 from typing import Callable
 
 from .classifiers import make_decider
-from .config import DetectorConfig, EventConfig, load_config
+from .config import DetectorConfig, EventConfig, load_config, nearest_end
 from .errors import ConfigError
 from .modes import FEATURES_AT, TRANSITIONS, EventKind, Mode, Transition
 
@@ -75,27 +75,13 @@ FAULTS = ("encoder_left_spike", "encoder_right_spike", "dropout", "clock_jump")
 EventSink = Callable[[float, str, EventKind, float, dict], None]
 
 
-def _nearest(ends: tuple, x: float) -> float:
-    """``ClassifierConfig.nearest_threshold`` on pre-built ends, as ``min`` picks: the first of the nearest
-    (the first end when ``x`` is NaN), NaN if there are none."""
-    if not ends:
-        return math.nan
-    best = ends[0]
-    gap = abs(best - x)
-    for v in ends[1:]:
-        d = abs(v - x)
-        if d < gap:
-            best, gap = v, d
-    return best
-
-
 class _Leg:
     """Event detection for one thigh and foot; all state is private."""
 
     __slots__ = (
         "name", "tf", "v", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
-        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag", "flag",
+        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol",
     )
 
@@ -141,7 +127,6 @@ class _Leg:
         self.theta_to = math.nan  # thigh angle at the last toe-off
         self.t_hs = t  # when the stance that the last toe-off ended began
         self.t_flag = -math.inf  # when the gait itself showed this insole dead (no flight phase in walking)
-        self.flag = ""
 
     def revive(self, t: float, load: float) -> None:
         """The insole reads again: take its contact from the load now, without an event (a fault
@@ -373,7 +358,7 @@ class Detector:
                         rules[spec.source][i] = r[:5] + (r[5] + ((spec.feature, _at_most(hi)),),)
         # what a firing rule reports, built once: the cut ends nearest_threshold reads, mode_reason per leg
         # (a transition runs every few seconds, with cold caches: the less it builds, the shorter that step)
-        self._rules = {m: tuple(r + (tuple(v for iv in r[4].intervals for v in iv if math.isfinite(v)),
+        self._rules = {m: tuple(r + (r[4].cut_ends(),
                                      {lg: f"{r[1]} at {lg} {_KIND_NAME[r[0]]}" for lg in ("left", "right")})
                                 for r in rs) for m, rs in rules.items()}
         # walking-side cuts the adaptation keeps the wearer's own level steps clear of
@@ -680,7 +665,6 @@ class Detector:
         for leg, other, ev in ((self._left, self._right, evl), (self._right, self._left, evr)):
             if ev & _HS and not (other.contact or other.dead) and other.t_change < leg.t_swing - _FLIGHT_LEAD_S \
                     and leg.rom >= stride:
-                other.flag = "zero" if other.anchor < other._off else "stuck"
                 other.t_flag = t_s
                 other.dead = True
                 named = True
@@ -695,12 +679,8 @@ class Detector:
         x = (leg.theta_to - leg.ref) / self._scale
         cut = self._level_contra[Mode.STAIR_DESCENT]
         if x <= cut and not (self._one_step and leg.t_hs <= self._t_last):
-            self._mode = Mode.WALK
-            self._active = self._rules[Mode.WALK]
-            self.transitions += 1
-            self._t_last = t_s
-            self.mode_reason = f"level step (to_angle at {leg.name} toe-off)"
-            return Transition(Mode.STAIR_DESCENT, Mode.WALK, t_s, leg.name, "to_angle", x, cut)
+            return self._fire(t_s, Mode.WALK, leg.name, "to_angle", x, cut,
+                              f"level step (to_angle at {leg.name} toe-off)")
         return None
 
     def _level_step(self, t_s: float, leg: _Leg) -> Transition | None:
@@ -710,14 +690,19 @@ class Detector:
         x = self._feature(leg, "contra_hs")
         cut = self._level_contra[self._mode]
         if x <= cut and not (self._one_step and leg.t_swing <= self._t_last):
-            source = self._mode
-            self._mode = Mode.WALK
-            self._active = self._rules[Mode.WALK]
-            self.transitions += 1
-            self._t_last = t_s
-            self.mode_reason = f"level step (contra_hs at {leg.name} HS)"
-            return Transition(source, Mode.WALK, t_s, leg.name, "contra_hs", x, cut)
+            return self._fire(t_s, Mode.WALK, leg.name, "contra_hs", x, cut, f"level step (contra_hs at {leg.name} HS)")
         return None
+
+    def _fire(self, t_s: float, target: Mode, leg: str, feature: str, x: float, cut: float,
+              reason: str) -> Transition:
+        """Go to ``target`` now: the rules of that mode, a transition counted, ``reason`` reported."""
+        source = self._mode
+        self._mode = target
+        self._active = self._rules[target]
+        self.transitions += 1
+        self._t_last = t_s
+        self.mode_reason = reason
+        return Transition(source, target, t_s, leg, feature, x, cut)
 
     # -- events and gates --------------------------------------------------------
     def _gate_cross(self, t_s: float, ev: int, leg: _Leg, other: _Leg) -> int:
@@ -809,13 +794,8 @@ class Detector:
 
     def _standing_walk(self, t_s: float) -> Transition:
         """Standing still ends a stair mode (``standing_ends_stairs``)."""
-        source = self._mode
-        self._mode = Mode.WALK
-        self._active = self._rules[Mode.WALK]
-        self.transitions += 1
-        self._t_last = t_s
-        self.mode_reason = "quiet standing"
-        return Transition(source, Mode.WALK, t_s, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold)
+        return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold,
+                          "quiet standing")
 
     def standing_angles(self) -> tuple[float, float]:
         """Learnt (left, right) standing thigh angles, deg (the ICF-1 reference)."""
@@ -844,13 +824,7 @@ class Detector:
                     if not g(self._feature(leg, f)):
                         break
                 else:
-                    source = self._mode
-                    self._mode = target
-                    self._active = self._rules[target]
-                    self.transitions += 1
-                    self._t_last = t_s
-                    self.mode_reason = reasons[leg.name]
-                    return Transition(source, target, t_s, leg.name, feature, x, _nearest(ends, x))
+                    return self._fire(t_s, target, leg.name, feature, x, nearest_end(ends, x), reasons[leg.name])
         return None
 
     def _feature(self, leg: _Leg, feature: str) -> float:
@@ -913,14 +887,12 @@ class Detector:
 
     # -- faults and bad samples -------------------------------------------------------
     def _insole_fault(self, leg: _Leg) -> str:
-        """'stuck' / 'zero' when this insole's load has not moved for
-        ``fault_window_s`` while its thigh swung (flexed by ``fault_thigh_range_deg``
-        from its lowest angle) and the other insole's load moved."""
-        if leg.flag and leg.t_anchor <= leg.t_flag:
-            return leg.flag
+        """'stuck' / 'zero' when this insole's load has not moved since a heel strike of the other foot
+        showed it dead (:meth:`_airborne_other`), or for ``fault_window_s`` while its thigh swung (flexed by
+        ``fault_thigh_range_deg`` from its lowest angle) and the other insole's load moved."""
         other = self._right if leg is self._left else self._left
-        if (self._t - leg.t_anchor >= self._fault_win and leg.thmax >= self._fault_range
-                and other.t_anchor > leg.t_anchor):
+        if leg.t_anchor <= leg.t_flag or (self._t - leg.t_anchor >= self._fault_win and leg.thmax >= self._fault_range
+                                          and other.t_anchor > leg.t_anchor):
             return "zero" if leg.anchor < leg._off else "stuck"
         return ""
 

@@ -484,7 +484,7 @@ typedef struct {
 typedef struct {
     double tf, v, t_change, t_swing, smax, smin, rom, theta_mhf, theta_hs, contra_hs;
     double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag;
-    int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead, flagged;
+    int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
 } td_leg;
 
 typedef struct {
@@ -585,7 +585,6 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->theta_to = NAN;
     g->t_hs = t;
     g->t_flag = -INFINITY;
-    g->flagged = 0;
 }
 
 /* _Leg.revive: the insole reads again; contact from the load now, no event */
@@ -769,7 +768,6 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
         return 0;
     if ((ev & TD_HS) && !(o->contact || o->dead) && o->t_change < g->t_swing - TD_FLIGHT_LEAD_S &&
         g->rom >= TD_GAIT_STRIDE_DEG * s->scale) {
-        o->flagged = 1;
         o->t_flag = t;
         o->dead = 1;
         return 1;
@@ -915,7 +913,7 @@ static void td_adapt(td_state *s, int evl, int evr) {
 }
 
 static int td_insole_fault(const td_state *s, const td_leg *g, const td_leg *o) {
-    if (g->flagged && g->t_anchor <= g->t_flag)
+    if (g->t_anchor <= g->t_flag)
         return 1;
     return s->t - g->t_anchor >= P_FAULT_WIN && g->thmax >= P_FAULT_RANGE && o->t_anchor > g->t_anchor;
 }
