@@ -206,7 +206,7 @@ sys.exit(run_node("probe", Node, body, ["probe"]))
 def test_the_stop_signal_landing_inside_rclpys_cpp_is_a_clean_stop_and_a_real_error_is_not():
     """CI once saw the bridge print a traceback at SIGINT: the signal handler's KeyboardInterrupt raised while
     rclpy's C++ was converting a message came out of pybind11 as RuntimeError, with rclpy.ok() still true."""
-    env = ros_env(24)
+    env = ros_env(26)
     stopped = subprocess.run([sys.executable, "-c", _SIGNAL_IN_CPP, "signal"], env=env, capture_output=True,
                              text=True, timeout=60)
     assert stopped.returncode == 0 and "Traceback" not in stopped.stderr, stopped.stderr
@@ -216,7 +216,7 @@ def test_the_stop_signal_landing_inside_rclpys_cpp_is_a_clean_stop_and_a_real_er
 
 
 def test_a_4x_replay_waits_for_its_subscriber(tmp_path):
-    from rclpy.qos import qos_profile_sensor_data
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
     from transition_detector.recording import write_csv
     from transition_detector.synth import Subject, simulate
@@ -234,7 +234,11 @@ def test_a_4x_replay_waits_for_its_subscriber(tmp_path):
             line = bridge.stdout.readline()
         time.sleep(1.5)
         with probe("late_subscriber") as (node, ex):
-            node.create_subscription(JointState, "/ewalk/joint_states", got.append, qos_profile_sensor_data)
+            # the sensor QoS (best effort), with a reader queue deep enough for the whole replay: what is
+            # measured is the bridge's delivery, not this probe being descheduled for a few ms at 800 Hz
+            deep = QoSProfile(depth=2000, reliability=qos_profile_sensor_data.reliability,
+                              durability=qos_profile_sensor_data.durability, history=qos_profile_sensor_data.history)
+            node.create_subscription(JointState, "/ewalk/joint_states", got.append, deep)
             node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, DIAG)
 
             def finished():
