@@ -23,6 +23,7 @@ detector:
   load_negative_tolerance_n: 5.0
   one_step_rule: 1.0
   descent_icf2_exit: 0.0
+  descent_confirm_s: 0.4
   level_contra_deg: -5.0
   level_contra_ascent_deg: -11.0
   stair_hysteresis_deg: 3.0
@@ -82,20 +83,20 @@ classifiers:
     feature: icf2
     algorithm: logistic_regression
     intervals:
-    - - 13.762839091711905
+    - - 10.607819582863517
       - .inf
     model: models/walk_to_stair_descent.joblib
-    sha256: 664577f83b380c969d7235c58a311172a02b5b076ca965a8d02aa8deee445dbb
-    validation_score: 0.9767
+    sha256: 6edcfa9514eabef66724617a0ee8f3cb955117a72203e0816aa5d899776b30b7
+    validation_score: 1.0
     gates:
     - feature: contra_hs
-      algorithm: logistic_regression
+      algorithm: knn
       intervals:
-      - - 6.600954483226528
+      - - 3.8369850875606852
         - .inf
       model: models/walk_to_stair_descent.contra_hs.joblib
-      sha256: b8cb09e877c2827e8e8899668c837ed4c2b08e476cda114412a45493ee9d2afc
-      validation_score: 0.9821
+      sha256: 1b49302b3afd9ef0a32be9b352485ca9a0feb1a19788e070d5f40b590f44c3ca
+      validation_score: 1.0
   stair_descent_to_walk:
     feature: icf2
     algorithm: logistic_regression

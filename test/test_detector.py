@@ -400,7 +400,7 @@ def test_an_insole_that_reads_again_mid_stance_gives_no_heel_strike():
 DEMO_TRANSITIONS = [
     (537, "walk_to_sit", "left", "icf3"), (1578, "sit_to_walk", "left", "icf3"),
     (2555, "walk_to_stair_ascent", "left", "icf1"), (3478, "stair_ascent_to_walk", "right", "contra_hs"),
-    (6093, "walk_to_stair_descent", "left", "icf2"), (6893, "stair_descent_to_walk", "right", "contra_hs"),
+    (6116, "walk_to_stair_descent", "left", "icf2"), (6893, "stair_descent_to_walk", "right", "contra_hs"),
     (8421, "walk_to_sit", "left", "icf3"), (9289, "sit_to_walk", "left", "icf3"),
 ]
 
@@ -572,3 +572,40 @@ def test_two_footed_hops_name_no_insole_and_keep_both_heel_strikes():
         named |= set(det.active_faults)
     assert not named, named
     assert hs.count("left") == hs.count("right") == 2, hs
+
+
+def _descents(rec, **overrides):
+    det = Detector.from_yaml(**overrides)
+    return [tr for tr in replay(rec, det).transitions if tr.target is Mode.STAIR_DESCENT]
+
+
+def test_a_stopping_step_inside_the_descent_box_gives_no_descent():
+    """S2027-01 stops at 83.8 s: the closing swing retracts 15 deg before it lands beside the other foot,
+    which stands with its thigh a little flexed (+7.6 deg), so ICF-2 and contra_hs are in the W->SD box.
+    Both feet then stay down; a descent would have the trailing foot leave the upper step."""
+    from transition_detector.sources import synthetic_population
+
+    rec = next(r for r in synthetic_population(2, 2027) if r.name == "S2027-01")
+    at_hs = [tr for tr in _descents(rec, descent_confirm_s=0.0) if 83.0 < tr.t_s < 84.5]
+    assert len(at_hs) == 1 and at_hs[0].feature == "icf2"  # the paper's rule fires on the stop
+    assert not [tr for tr in _descents(rec) if 83.0 < tr.t_s < 85.0]
+    labelled = [c.t_s for c in rec.changes() if c.target is Mode.STAIR_DESCENT]
+    found = _descents(rec)
+    assert len(found) == len(labelled) and all(0.0 < f.t_s - c < 1.0 for f, c in zip(found, labelled))
+
+
+def test_a_descent_fires_at_the_trailing_toe_off_within_the_confirmation_window(demo_recording):
+    rec = demo_recording
+    cfg = load_config(None).events
+    (early,) = _descents(rec, descent_confirm_s=0.0)
+    (late,) = _descents(rec)
+    assert early.leg == late.leg and early.value == late.value
+    assert 0.0 < late.t_s - early.t_s <= cfg.descent_confirm_s
+    other = rec.load_right_n if late.leg == "left" else rec.load_left_n
+    i = int(np.searchsorted(rec.t_s, late.t_s))
+    assert other[i - 1] >= cfg.contact_off_n > other[i]  # the trailing foot's load leaves on this sample
+    det = Detector.from_yaml()
+    for row in rec.rows():
+        if det.update(*row) is not None and det.mode is Mode.STAIR_DESCENT:
+            break
+    assert det.mode_reason == f"icf2 at {late.leg} HS, confirmed at {'right' if late.leg == 'left' else 'left'} toe-off"

@@ -87,3 +87,39 @@ def test_real_recordings_train_with_the_synthetic_population_and_move_the_cuts(t
     assert doc["classifiers"]["walk_to_stair_descent"]["gates"][0]["feature"] == "contra_hs"
     assert len(doc["classifiers"]["walk_to_sit"]["sha256"]) == 64
     assert (out / "figures" / "walk_to_stair_descent.png").stat().st_size > 1000
+
+
+def test_descent_negatives_leave_out_stopping_and_landing_steps():
+    """A stopping step (both feet stay down after it) and the landing steps off a flight (walk by the
+    label rule, while the machine is still in descent) cannot fire W->SD, so they are not its negatives."""
+    from transition_detector.modes import EventKind, Mode
+    from transition_detector.sources import synthetic_population
+    from transition_detector.training import LANDING_STEPS, collect_events, label_events
+
+    rec = next(iter(synthetic_population(1, 2027)))
+    events = load_config(None).events
+    rows = collect_events(rec, events)
+    kinds = {}
+    for s in rec.meta["steps"]:
+        kinds[(s["leg"], round(s["t_hs_load_s"], 2))] = s["kind"]
+
+    def kind(r):
+        near = [k for (leg, t), k in kinds.items() if leg == r.leg and abs(t - r.t_s) < 0.12]
+        return near[0] if near else "?"
+
+    base = {id(r) for _, y, r in label_events(rec, rows)["walk_to_stair_descent"] if not y}
+    ours = {id(r) for _, y, r in label_events(rec, rows, descent_confirm_s=events.descent_confirm_s)
+            ["walk_to_stair_descent"] if not y}
+    level = [r for r in rows if r.kind == EventKind.HS and r.truth is Mode.WALK and math.isfinite(r.value)]
+    ends = [c.t_s for c in rec.changes() if c.source is Mode.STAIR_DESCENT and c.target is Mode.WALK]
+    landings = [[r for r in level if r.t_s >= t][:LANDING_STEPS] for t in ends]
+    assert ends and all(kind(steps[0]) == "stair_bottom" for steps in landings)  # the first floor step
+    assert not {id(r) for steps in landings for r in steps} & base
+    stops = [r for r in level if kind(r).startswith("stop")]
+    assert stops and all(r.other_off_s > events.descent_confirm_s for r in stops)
+    assert {id(r) for r in stops} <= base and not {id(r) for r in stops} & ours
+    assert base - ours == {id(r) for r in stops}
+    # every other level heel strike stays a negative, and the walking ones see the other foot leave
+    walking = [r for r in level if kind(r) == "walk"]
+    assert walking and {id(r) for r in walking} <= ours
+    assert all(r.other_off_s <= events.descent_confirm_s for r in walking)

@@ -130,6 +130,14 @@ PARAMETERS: dict[str, ParamSpec] = {
         "cannot judge (an insole dead, or the other foot reading airborne at this heel strike) the paper's exit "
         "is used either way",
     ),
+    "descent_confirm_s": ParamSpec(
+        0.4, 0.0, 2.0, "s",
+        "W->SD that meets its cuts at a heel strike fires at the other foot's toe-off if that comes within this "
+        "long (the trailing foot leaves the upper step: the descent goes on); a stopping step, after which both "
+        "feet stay down, never fires. The transition is stamped at that toe-off, the start of the first swing "
+        "the descent assistance changes. With the other insole dead it fires at the heel strike; 0: always at "
+        "the heel strike (the paper)",
+    ),
     "level_contra_deg": ParamSpec(
         -5.0, -60.0, 60.0, "deg",
         "in stair descent, a heel strike with the other thigh this far or more behind its standing angle (the "
@@ -246,6 +254,7 @@ class EventConfig:
     load_negative_tolerance_n: float = PARAMETERS["load_negative_tolerance_n"].default
     one_step_rule: float = PARAMETERS["one_step_rule"].default
     descent_icf2_exit: float = PARAMETERS["descent_icf2_exit"].default
+    descent_confirm_s: float = PARAMETERS["descent_confirm_s"].default
     level_contra_deg: float = PARAMETERS["level_contra_deg"].default
     level_contra_ascent_deg: float = PARAMETERS["level_contra_ascent_deg"].default
     stair_hysteresis_deg: float = PARAMETERS["stair_hysteresis_deg"].default

@@ -315,6 +315,7 @@ class Detector:
         self._sit_rate = ev.sit_max_rate_dps
         self._one_step = bool(ev.one_step_rule)
         self._icf2_exit = bool(ev.descent_icf2_exit)
+        self._confirm = ev.descent_confirm_s
         self._level_contra = {
             Mode.STAIR_DESCENT: ev.level_contra_deg if ev.level_contra_deg > -60.0 else -math.inf,
             Mode.STAIR_ASCENT: ev.level_contra_ascent_deg if ev.level_contra_ascent_deg > -60.0 else -math.inf,
@@ -397,6 +398,7 @@ class Detector:
         self._quiet_since = _INF
         self._seat_since = _INF
         self._t_last = -math.inf
+        self._pend = None  # a W->SD waiting for the other foot's toe-off: (until, other leg, _fire arguments)
         self._left.ref = self._right.ref = self._ref0
         self._left.seat = self._right.seat = math.nan
         for lg in (self._left, self._right):
@@ -438,6 +440,7 @@ class Detector:
         """Force the mode (e.g. a supervisor's override); history is kept."""
         self._mode = Mode(mode)
         self._active = self._rules[self._mode]
+        self._pend = None
         self._started = True  # an explicit mode is not overridden by the start-up posture
         self.mode_reason = "set_mode"
 
@@ -608,6 +611,10 @@ class Detector:
                 return None
             self._stale = False
             tr = self._from_posture(t_s)
+            if tr is not None:
+                return tr
+        if self._pend is not None:
+            tr = self._confirm_descent(t_s, evl, evr)
             if tr is not None:
                 return tr
         if not (evl or evr):
@@ -824,7 +831,28 @@ class Detector:
                     if not g(self._feature(leg, f)):
                         break
                 else:
+                    if target is Mode.STAIR_DESCENT and self._confirm > 0.0:
+                        other = self._right if leg is self._left else self._left
+                        if other.contact and not other.dead:
+                            self._pend = (t_s + self._confirm, other,
+                                          (target, leg.name, feature, x, nearest_end(ends, x), reasons[leg.name]))
+                            return None
                     return self._fire(t_s, target, leg.name, feature, x, nearest_end(ends, x), reasons[leg.name])
+        return None
+
+    def _confirm_descent(self, t_s: float, evl: int, evr: int) -> Transition | None:
+        """A W->SD met at a heel strike fires when the other foot leaves the ground within
+        ``descent_confirm_s`` (it leaves the upper step: the descent goes on, and this toe-off starts the
+        first swing the descent assistance changes); after a stopping step both feet stay down and it lapses.
+        If the other insole dies meanwhile, it fires now (as it would have at the heel strike)."""
+        until, other, args = self._pend
+        if self._mode is not Mode.WALK or t_s > until:
+            self._pend = None
+            return None
+        if other.dead or (evl if other is self._left else evr) & _TO:
+            self._pend = None
+            target, leg, feature, x, cut, reason = args
+            return self._fire(t_s, target, leg, feature, x, cut, f"{reason}, confirmed at {other.name} toe-off")
         return None
 
     def _feature(self, leg: _Leg, feature: str) -> float:
@@ -947,6 +975,7 @@ class Detector:
     def _restart(self, t_s: float, thl: float, thr: float, ll: float, lr: float) -> None:
         self._t = t_s
         self._stale = True
+        self._pend = None
         self._fresh_from = t_s + self._resync
         self._spike_since = _INF
         self._quiet_since = _INF

@@ -154,7 +154,7 @@ def _params(ev) -> str:
         ("ADAPT_ROM", ev.adapt_nominal_rom_deg), ("ADAPT_MIN", ev.adapt_min_scale), ("ADAPT_MARGIN", ev.adapt_margin),
         ("ON", ev.contact_on_n), ("OFF", ev.contact_off_n), ("MIN_SWING", ev.min_swing_s),
         ("MIN_STANCE", ev.min_stance_s), ("VMIN", ev.mhf_min_velocity_dps), ("RISE", ev.stand_rise_deg),
-        ("TOL", ev.fault_load_tol_n),
+        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
                ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))),
@@ -200,8 +200,8 @@ def _decide_cases(rules: dict) -> str:
             for f, ivs in gates:
                 cond.append("(" + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")")
             lines.append(f"                if ({' && '.join(cond)})\n")
-            lines.append(f"                    return td_fire(s, t, {_MODE_C[spec.target]}, leg, "
-                         f"{_FEAT_C[spec.feature]}, x, near_{n}(x), out);\n")
+            fire = "td_descent(s, t, " if spec.target is Mode.STAIR_DESCENT else f"td_fire(s, t, {_MODE_C[spec.target]}, "
+            lines.append(f"                    return {fire}leg, {_FEAT_C[spec.feature]}, x, near_{n}(x), out);\n")
             lines.append("            }\n        }\n")
             body.append("".join(lines))
         cases.append(f"    case {_MODE_C[m]}:\n" + "".join(body) + "        break;\n")
@@ -491,6 +491,8 @@ typedef struct {
     td_leg left, right;
     int mode, initial_mode, stale, started, jump_n;
     double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, jump_t, scale;
+    int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
+    double pend_until, pend_x, pend_thr;
     int n_strides;
     int n_hist[2]; /* icf1, icf2 */
     double strides[TD_ADAPT_CAP];
@@ -735,6 +737,36 @@ static double td_feature(const td_state *s, const td_leg *g, int f) {
     }
 }
 
+/* Detector._decide: a W->SD met at a heel strike waits for the other foot's toe-off (descent_confirm_s) */
+static int td_descent(td_state *s, double t, int leg, int feature, double x, double thr, td_transition *out) {
+    const td_leg *o = leg == TD_LEFT ? &s->right : &s->left;
+    if (P_CONFIRM > 0.0 && o->contact && !o->dead) {
+        s->pend_until = t + P_CONFIRM;
+        s->pend_leg = leg;
+        s->pend_feature = feature;
+        s->pend_x = x;
+        s->pend_thr = thr;
+        return 0;
+    }
+    return td_fire(s, t, TD_STAIR_DESCENT, leg, feature, x, thr, out);
+}
+
+/* Detector._confirm_descent: it fires at that toe-off, lapses after descent_confirm_s (a stopping step) */
+static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transition *out) {
+    const td_leg *o = s->pend_leg == TD_LEFT ? &s->right : &s->left;
+    int evo = s->pend_leg == TD_LEFT ? evr : evl;
+    int leg = s->pend_leg;
+    if (s->mode != TD_WALK || t > s->pend_until) {
+        s->pend_leg = -1;
+        return 0;
+    }
+    if (o->dead || (evo & TD_TO)) {
+        s->pend_leg = -1;
+        return td_fire(s, t, TD_STAIR_DESCENT, leg, s->pend_feature, s->pend_x, s->pend_thr, out);
+    }
+    return 0;
+}
+
 static int td_decide(td_state *s, const td_leg *g, int leg, int ev, double t, td_transition *out) {
     double x;
     switch (s->mode) {
@@ -926,6 +958,7 @@ static void td_fault(td_state *s, int k, double t) {
 static void td_restart(td_state *s, double t, double thl, double thr, double ll, double lr) {
     s->t = t;
     s->stale = 1;
+    s->pend_leg = -1;
     s->fresh_from = t + P_RESYNC;
     s->spike_since = INFINITY;
     s->quiet_since = INFINITY;
@@ -1003,6 +1036,7 @@ void td_reset(td_state *s) {
     s->quiet_since = INFINITY;
     s->seat_since = INFINITY;
     s->t_last = -INFINITY;
+    s->pend_leg = -1;
     s->left.ref = s->right.ref = P_REF0;
     s->left.seat = s->right.seat = NAN;
     s->left.b = s->right.b = P_BOUNDARY;
@@ -1126,6 +1160,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (td_from_posture(s, t, out))
             return 1;
     }
+    if (s->pend_leg >= 0 && td_confirm_descent(s, t, evl, evr, out))
+        return 1;
     if (!(evl || evr))
         return 0;
     if ((evl | evr) & (TD_CROSS | TD_RISE)) {
@@ -1166,6 +1202,7 @@ int td_stale(const td_state *s) { return s->stale; }
 void td_set_mode(td_state *s, int mode) {
     if (mode >= TD_SIT && mode <= TD_STAIR_DESCENT) {
         s->mode = mode;
+        s->pend_leg = -1;
         s->started = 1;
     }
 }

@@ -40,6 +40,9 @@ from .modes import DEFAULT_GATES, NEGATIVE_COST, TRANSITIONS, EventKind, Mode, T
 __all__ = ["EventRow", "collect_events", "label_events", "split_subjects", "split_recordings", "ALGORITHMS",
            "fit_all", "model_to_intervals", "TrainResult", "train", "is_real"]
 
+#: After a labelled SD->W, this many heel strikes are landing steps, not W->SD negatives (label_events).
+LANDING_STEPS = 2
+
 #: Gates are trained on the events within this much of the primary cut (deg or deg/s of the primary feature).
 GATE_MARGIN = 3.0
 
@@ -58,6 +61,7 @@ class EventRow:
     truth: Mode  # ground-truth mode at the event
     features: dict = None  # every feature measured at the event (FEATURES_AT)
     real: bool = False  # from a real recording (not the simulator)
+    other_off_s: float = math.inf  # at a heel strike: until the other foot's next toe-off (as the detector sees it)
 
 
 def is_real(rec) -> bool:
@@ -81,32 +85,56 @@ def collect_events(rec, events: EventConfig) -> list[EventRow]:
     rows: list[tuple] = []
     det = Detector(never_config(events),
                    event_sink=lambda t, leg, kind, x, feats: rows.append((t, leg, kind, x, feats)))
+    offs: dict[str, list[float]] = {"left": [], "right": []}  # toe-offs: a foot's contact ending
+    was = det.contact()
     for r in rec.rows():
         det.update(*r)
+        now = det.contact()
+        if now != was:
+            for name, a, b in zip(("left", "right"), was, now):
+                if a and not b:
+                    offs[name].append(r[0])
+            was = now
     t = rec.t_s
     out = []
     real = is_real(rec)
     for te, leg, kind, x, feats in rows:
         i = min(int(np.searchsorted(t, te, side="right")) - 1, len(t) - 1)
+        other_off = math.inf
+        if kind == EventKind.HS:
+            o = offs["right" if leg == "left" else "left"]
+            j = int(np.searchsorted(o, te, side="right"))
+            other_off = o[j] - te if j < len(o) else math.inf
         out.append(EventRow(rec.subject, rec.name, te, leg, EventKind(kind), x, Mode(int(rec.mode[i])),
-                            dict(feats), real))
+                            dict(feats), real, other_off))
     return out
 
 
-def label_events(rec, rows: Sequence[EventRow],
-                 max_after_s: float = 2.0) -> dict[str, list[tuple[float, int, EventRow]]]:
-    """Per transition name: (feature value, 1 = change here / 0 = stay, event)."""
+def label_events(rec, rows: Sequence[EventRow], max_after_s: float = 2.0,
+                 descent_confirm_s: float = 0.0) -> dict[str, list[tuple[float, int, EventRow]]]:
+    """Per transition name: (feature value, 1 = change here / 0 = stay, event).
+
+    W->SD negatives leave out what the detector cannot fire at, so that they have no say in its cut:
+    the first ``LANDING_STEPS`` heel strikes after a labelled SD->W (the landing steps off a flight are
+    walk by the label rule, descent steps to the thigh, and the machine is still in descent there: it
+    ends the descent at the level step), and, with ``descent_confirm_s`` > 0, a heel strike whose other
+    foot stays down that long (a stopping step: ``descent_confirm_s``).
+    """
     out: dict[str, list] = {t.name: [] for t in TRANSITIONS}
     by_source: dict[tuple[Mode, EventKind], list[TransitionSpec]] = {}
     for spec in TRANSITIONS:
         by_source.setdefault((spec.source, spec.event), []).append(spec)
     spec_of = {(s.source, s.target): s for s in TRANSITIONS}
     changes = rec.changes()
+    landing: set[int] = set()  # ids of the landing heel strikes
     for k, c in enumerate(changes):
+        end = changes[k + 1].t_s if k + 1 < len(changes) else math.inf
+        if c.source is Mode.STAIR_DESCENT and c.target is Mode.WALK:
+            hs = [r for r in rows if r.kind == EventKind.HS and c.t_s <= r.t_s < end]
+            landing.update(id(r) for r in hs[:LANDING_STEPS])
         spec = spec_of.get((c.source, c.target))
         if spec is None:
             continue
-        end = changes[k + 1].t_s if k + 1 < len(changes) else math.inf
         for r in rows:
             if r.kind == spec.event and c.t_s <= r.t_s < min(end, c.t_s + max_after_s) and math.isfinite(r.value):
                 out[spec.name].append((r.value, 1, r))
@@ -115,6 +143,8 @@ def label_events(rec, rows: Sequence[EventRow],
         if not math.isfinite(r.value):
             continue
         for spec in by_source.get((r.truth, r.kind), ()):
+            if spec.target is Mode.STAIR_DESCENT and (id(r) in landing or r.other_off_s > descent_confirm_s > 0.0):
+                continue
             out[spec.name].append((r.value, 0, r))
     return out
 
@@ -466,7 +496,7 @@ def train(
     per: dict[str, list[tuple[float, int, EventRow]]] = {t.name: [] for t in TRANSITIONS}
     for k, rec in enumerate(recordings):
         rows = collect_events(rec, events)
-        for name, items in label_events(rec, rows).items():
+        for name, items in label_events(rec, rows, descent_confirm_s=events.descent_confirm_s).items():
             per[name] += items
         if progress:
             progress(k + 1, len(recordings), rec.name)

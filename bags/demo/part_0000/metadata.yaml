@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 54892424648
+    nanoseconds: 52996548902
   files:
   - duration:
-      nanoseconds: 54892424648
-    message_count: 29957
+      nanoseconds: 52996548902
+    message_count: 29961
     path: part_0000.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797379939224792514
-  message_count: 29957
+      nanoseconds_since_epoch: 1797407257151331269
+  message_count: 29961
   relative_file_paths:
   - part_0000.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797379939224792514
+    nanoseconds_since_epoch: 1797407257151331269
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 9923
@@ -111,6 +111,52 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 9
+    topic_metadata:
+      name: /locomotion/mode_id
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/UInt8
+      type_description_hash: 
+        RIHS01_6138bd83d8c3569cb80a667db03cfc1629f529fee79d944c39c34e352e72f010
+  - message_count: 0
+    topic_metadata:
+      name: /locomotion/icf
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/Vector3Stamped
+      type_description_hash: 
+        RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
   - message_count: 8
     topic_metadata:
       name: /locomotion/transition
@@ -157,7 +203,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 162
+  - message_count: 157
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
