@@ -65,10 +65,10 @@ classifiers:
     feature: icf1
     algorithm: logistic_regression
     intervals:
-    - - 44.705472222943925
+    - - 41.53013810910443
       - .inf
     model: models/walk_to_stair_ascent.joblib
-    sha256: 42782d1d343ca849a3fd4f4a3e886100f505a42b4b7a990f7deac4367b49eaaa
+    sha256: 7d780c5cdfa2a7920373d0dacd3bdda999393650ea288ad843fa8e53f0f55190
     validation_score: 1.0
   stair_ascent_to_walk:
     feature: icf1

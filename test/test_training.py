@@ -112,7 +112,7 @@ def test_descent_negatives_leave_out_stopping_and_landing_steps():
             ["walk_to_stair_descent"] if not y}
     level = [r for r in rows if r.kind == EventKind.HS and r.truth is Mode.WALK and math.isfinite(r.value)]
     ends = [c.t_s for c in rec.changes() if c.source is Mode.STAIR_DESCENT and c.target is Mode.WALK]
-    landings = [[r for r in level if r.t_s >= t][:LANDING_STEPS] for t in ends]
+    landings = [[r for r in level if r.t_s >= t][:LANDING_STEPS[Mode.STAIR_DESCENT][1]] for t in ends]
     assert ends and all(kind(steps[0]) == "stair_bottom" for steps in landings)  # the first floor step
     assert not {id(r) for steps in landings for r in steps} & base
     stops = [r for r in level if kind(r).startswith("stop")]

@@ -316,6 +316,7 @@ class Detector:
         self._one_step = bool(ev.one_step_rule)
         self._icf2_exit = bool(ev.descent_icf2_exit)
         self._confirm = ev.descent_confirm_s
+        self._stair_h = ev.stair_hysteresis_deg
         self._level_contra = {
             Mode.STAIR_DESCENT: ev.level_contra_deg if ev.level_contra_deg > -60.0 else -math.inf,
             Mode.STAIR_ASCENT: ev.level_contra_ascent_deg if ev.level_contra_ascent_deg > -60.0 else -math.inf,
@@ -833,9 +834,13 @@ class Detector:
                 else:
                     if target is Mode.STAIR_DESCENT and self._confirm > 0.0:
                         other = self._right if leg is self._left else self._left
-                        if other.contact and not other.dead:
-                            self._pend = (t_s + self._confirm, other,
-                                          (target, leg.name, feature, x, nearest_end(ends, x), reasons[leg.name]))
+                        cut = nearest_end(ends, x)
+                        if other.dead:  # nothing to wait for: the margin of the hysteresis instead
+                            if x <= cut + self._stair_h:
+                                return None
+                        elif other.contact:
+                            self._pend = (t_s + self._confirm, other, (target, leg.name, feature, x, cut,
+                                                                       reasons[leg.name]))
                             return None
                     return self._fire(t_s, target, leg.name, feature, x, nearest_end(ends, x), reasons[leg.name])
         return None

@@ -154,7 +154,7 @@ def _params(ev) -> str:
         ("ADAPT_ROM", ev.adapt_nominal_rom_deg), ("ADAPT_MIN", ev.adapt_min_scale), ("ADAPT_MARGIN", ev.adapt_margin),
         ("ON", ev.contact_on_n), ("OFF", ev.contact_off_n), ("MIN_SWING", ev.min_swing_s),
         ("MIN_STANCE", ev.min_stance_s), ("VMIN", ev.mhf_min_velocity_dps), ("RISE", ev.stand_rise_deg),
-        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s),
+        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s), ("STAIR_H", ev.stair_hysteresis_deg),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
                ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))),
@@ -740,6 +740,8 @@ static double td_feature(const td_state *s, const td_leg *g, int f) {
 /* Detector._decide: a W->SD met at a heel strike waits for the other foot's toe-off (descent_confirm_s) */
 static int td_descent(td_state *s, double t, int leg, int feature, double x, double thr, td_transition *out) {
     const td_leg *o = leg == TD_LEFT ? &s->right : &s->left;
+    if (P_CONFIRM > 0.0 && o->dead && x <= thr + P_STAIR_H)
+        return 0; /* nothing to wait for: the margin of the hysteresis instead */
     if (P_CONFIRM > 0.0 && o->contact && !o->dead) {
         s->pend_until = t + P_CONFIRM;
         s->pend_leg = leg;

@@ -40,8 +40,11 @@ from .modes import DEFAULT_GATES, NEGATIVE_COST, TRANSITIONS, EventKind, Mode, T
 __all__ = ["EventRow", "collect_events", "label_events", "split_subjects", "split_recordings", "ALGORITHMS",
            "fit_all", "model_to_intervals", "TrainResult", "train", "is_real"]
 
-#: After a labelled SD->W, this many heel strikes are landing steps, not W->SD negatives (label_events).
-LANDING_STEPS = 2
+#: After a labelled stair exit, this many events are landing steps, not negatives of the entry into that
+#: stair mode (label_events): the machine is still on the stairs there.  SD->W ends at the level step, the
+#: second floor heel strike; SA->W fires at the first floor swing's MHF, and the one-step rule keeps W->SA
+#: from that swing.
+LANDING_STEPS = {Mode.STAIR_DESCENT: (EventKind.HS, 2), Mode.STAIR_ASCENT: (EventKind.MHF, 1)}
 
 #: Gates are trained on the events within this much of the primary cut (deg or deg/s of the primary feature).
 GATE_MARGIN = 3.0
@@ -114,11 +117,10 @@ def label_events(rec, rows: Sequence[EventRow], max_after_s: float = 2.0,
                  descent_confirm_s: float = 0.0) -> dict[str, list[tuple[float, int, EventRow]]]:
     """Per transition name: (feature value, 1 = change here / 0 = stay, event).
 
-    W->SD negatives leave out what the detector cannot fire at, so that they have no say in its cut:
-    the first ``LANDING_STEPS`` heel strikes after a labelled SD->W (the landing steps off a flight are
-    walk by the label rule, descent steps to the thigh, and the machine is still in descent there: it
-    ends the descent at the level step), and, with ``descent_confirm_s`` > 0, a heel strike whose other
-    foot stays down that long (a stopping step: ``descent_confirm_s``).
+    The negatives of a stair entry leave out what the detector cannot fire at, so that they have no say
+    in its cut: the landing steps after a labelled exit from that stair mode (``LANDING_STEPS``: walk by
+    the label rule, stair steps to the thigh, and the machine is still on the stairs there), and, with
+    ``descent_confirm_s`` > 0, a W->SD heel strike whose other foot stays down that long (a stopping step).
     """
     out: dict[str, list] = {t.name: [] for t in TRANSITIONS}
     by_source: dict[tuple[Mode, EventKind], list[TransitionSpec]] = {}
@@ -126,12 +128,12 @@ def label_events(rec, rows: Sequence[EventRow], max_after_s: float = 2.0,
         by_source.setdefault((spec.source, spec.event), []).append(spec)
     spec_of = {(s.source, s.target): s for s in TRANSITIONS}
     changes = rec.changes()
-    landing: set[int] = set()  # ids of the landing heel strikes
+    landing: dict[Mode, set[int]] = {m: set() for m in LANDING_STEPS}  # per stair mode: ids of landing events
     for k, c in enumerate(changes):
         end = changes[k + 1].t_s if k + 1 < len(changes) else math.inf
-        if c.source is Mode.STAIR_DESCENT and c.target is Mode.WALK:
-            hs = [r for r in rows if r.kind == EventKind.HS and c.t_s <= r.t_s < end]
-            landing.update(id(r) for r in hs[:LANDING_STEPS])
+        if c.source in LANDING_STEPS and c.target is Mode.WALK:
+            kind, n = LANDING_STEPS[c.source]
+            landing[c.source].update(id(r) for r in [r for r in rows if r.kind == kind and c.t_s <= r.t_s < end][:n])
         spec = spec_of.get((c.source, c.target))
         if spec is None:
             continue
@@ -143,7 +145,8 @@ def label_events(rec, rows: Sequence[EventRow], max_after_s: float = 2.0,
         if not math.isfinite(r.value):
             continue
         for spec in by_source.get((r.truth, r.kind), ()):
-            if spec.target is Mode.STAIR_DESCENT and (id(r) in landing or r.other_off_s > descent_confirm_s > 0.0):
+            if id(r) in landing.get(spec.target, ()) or (spec.target is Mode.STAIR_DESCENT
+                                                         and r.other_off_s > descent_confirm_s > 0.0):
                 continue
             out[spec.name].append((r.value, 0, r))
     return out
