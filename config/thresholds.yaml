@@ -65,10 +65,10 @@ classifiers:
     feature: icf1
     algorithm: logistic_regression
     intervals:
-    - - 41.53013810910443
+    - - 41.53186917756719
       - .inf
     model: models/walk_to_stair_ascent.joblib
-    sha256: 7d780c5cdfa2a7920373d0dacd3bdda999393650ea288ad843fa8e53f0f55190
+    sha256: b69b8d0cfaa3fb32484cbc61c38cdc7473a8ba1b150079922b0a15d998fc5fbd
     validation_score: 1.0
   stair_ascent_to_walk:
     feature: icf1
@@ -95,7 +95,7 @@ classifiers:
       - - 3.8369850875606852
         - .inf
       model: models/walk_to_stair_descent.contra_hs.joblib
-      sha256: 1b49302b3afd9ef0a32be9b352485ca9a0feb1a19788e070d5f40b590f44c3ca
+      sha256: f5be5e70a4eac4bea4663a552a90ee59aa4ff836335c07227cdaa177f8dc0fb6
       validation_score: 1.0
   stair_descent_to_walk:
     feature: icf2

@@ -49,3 +49,17 @@ def test_level_walking_raises_at_most_the_measured_false_transitions(replays):
         assert got[1][1:] == ("stair_descent_to_walk", "standing_s")
         rep = replays[got[0][0]][1]
         assert rep.transitions[1].t_s - rep.transitions[0].t_s < 1.0  # never stuck in SD while standing
+
+
+def test_the_real_stopping_step_is_no_descent_because_the_other_foot_stays_down():
+    """ccw_fast ends with a stopping step whose ICF-2 (13.4 deg) and trailing thigh are inside the W->SD box:
+    the paper's rule (fire at the heel strike) gives W->SD there; waiting for the other foot's toe-off does not,
+    because that foot stays down."""
+    from transition_detector.modes import Mode
+
+    (path,) = [p for p in TRIALS if "ccw_fast" in str(p)]
+    rec = read_camargo(path)
+    at_hs = [tr for tr in replay(rec, Detector.from_yaml(descent_confirm_s=0.0)).transitions]
+    assert [(tr.target, tr.feature) for tr in at_hs][:1] == [(Mode.STAIR_DESCENT, "icf2")]
+    assert 13.0 < at_hs[0].value < 14.0
+    assert replay(rec, Detector.from_yaml()).transitions == []

@@ -609,3 +609,21 @@ def test_a_descent_fires_at_the_trailing_toe_off_within_the_confirmation_window(
         if det.update(*row) is not None and det.mode is Mode.STAIR_DESCENT:
             break
     assert det.mode_reason == f"icf2 at {late.leg} HS, confirmed at {'right' if late.leg == 'left' else 'left'} toe-off"
+
+
+def test_a_wobble_just_after_toe_off_is_not_the_swings_flexion_peak():
+    """S4242-08's first swing onto a flight (104.5 s) wobbles right after toe-off, below the standing angle,
+    before it flexes to 48 deg: that wobble made an "MHF" at ICF-1 -6.9 deg, so SA->W mid-flight and W->SA
+    again on the next swing.  A flexion peak stands well above the stance's lowest angle."""
+    from transition_detector.sources import synthetic_population
+
+    rec = next(r for r in synthetic_population(9, 4242) if r.name == "S4242-08")
+    mhf = []
+    det = Detector.from_yaml()
+    det.set_event_sink(lambda t, leg, kind, x, f: mhf.append((t, leg, x)) if kind == 1 else None)
+    trs = [tr for tr in (det.update(*row) for row in rec.rows()) if tr is not None]
+    assert not [m for m in mhf if 104.4 < m[0] < 104.7 and m[1] == "left"]
+    left = [m for m in mhf if 104.7 < m[0] < 105.1 and m[1] == "left"]
+    assert len(left) == 1 and left[0][2] > 40.0  # the swing's real peak, one per swing
+    flight = [tr.name for tr in trs if 103.5 < tr.t_s < 106.5]
+    assert flight == ["walk_to_stair_ascent"]

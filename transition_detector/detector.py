@@ -57,6 +57,7 @@ _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a 
 #: (``time_not_increasing``); fixed, so that bridging longer gaps (``max_gap_s``) leaves it alone.
 CLOCK_BACK_S = 0.1
 _GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this large is gait, not a foot shuffle
+_MHF_MIN_RISE_DEG = 5.0  # a swing's flexion peak stands this far above the stance's lowest angle (a swing: 15-60)
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
@@ -177,9 +178,12 @@ class _Leg:
                 if v > self._vmin:
                     self.fast = True
                 elif v <= 0.0 and self.fast:
-                    ev = _MHF
-                    self.mhf_done = True
-                    self.theta_mhf = self.smax
+                    if self.smax - self.smin >= _MHF_MIN_RISE_DEG:
+                        ev = _MHF
+                        self.mhf_done = True
+                        self.theta_mhf = self.smax
+                    else:  # a wobble just after toe-off, not the swing's flexion peak: wait for that
+                        self.fast = False
             if load >= self._on:
                 if t - self.t_change >= self._min_swing:
                     if not self.mhf_done and self.fast:

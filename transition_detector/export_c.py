@@ -554,6 +554,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
+#define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 
 /* parameters */
 @PARAMS@
@@ -650,9 +651,13 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             if (v > P_VMIN) {
                 g->fast = 1;
             } else if (v <= 0.0 && g->fast) {
-                ev = TD_MHF;
-                g->mhf_done = 1;
-                g->theta_mhf = g->smax;
+                if (g->smax - g->smin >= TD_MHF_MIN_RISE_DEG) {
+                    ev = TD_MHF;
+                    g->mhf_done = 1;
+                    g->theta_mhf = g->smax;
+                } else { /* a wobble just after toe-off, not the swing's flexion peak */
+                    g->fast = 0;
+                }
             }
         }
         if (load >= P_ON) {
