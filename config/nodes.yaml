@@ -116,7 +116,7 @@ transition_detector:
     # 1: the paper's SD->W (ICF-2 at heel strike) ends stair descent; 0: stair descent ends at the first heel strike whose other thigh trails behind (level_contra_deg) or at quiet standing. The first floor step is a descent step to the thigh, and a contact seen early shrinks every descent step's ICF-2 to a floor step's: the paper's exit then fires mid-flight (docs/DESIGN.md, "Real wearers"). Where the level step cannot judge (an insole dead, or the other foot reading airborne at this heel strike) the paper's exit is used either way [flag]
     descent_icf2_exit: false
     # W->SD that meets its cuts at a heel strike fires at the other foot's toe-off if that comes within this long (the trailing foot leaves the upper step: the descent goes on); a stopping step, after which both feet stay down, never fires. The transition is stamped at that toe-off, the start of the first swing the descent assistance changes. With the other insole dead it fires at the heel strike; 0: always at the heel strike (the paper) [s]
-    descent_confirm_s: 0.4
+    descent_confirm_s: 0.6
     # in stair descent, a heel strike with the other thigh this far or more behind its standing angle (the trailing foot no longer on a higher step: a level step) returns to walk, whatever ICF-2 says (a late exit when the paper's SD->W missed the bottom step); -60 = off [deg]
     level_contra_deg: -5.0
     # the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level ground 14+); -60 = off [deg]

@@ -23,7 +23,7 @@ detector:
   load_negative_tolerance_n: 5.0
   one_step_rule: 1.0
   descent_icf2_exit: 0.0
-  descent_confirm_s: 0.4
+  descent_confirm_s: 0.6
   level_contra_deg: -5.0
   level_contra_ascent_deg: -11.0
   stair_hysteresis_deg: 3.0

@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 import msg_bridge as mb  # noqa: E402
-from transition_detector import Detector  # noqa: E402
+from transition_detector import Detector, load_config  # noqa: E402
 from transition_detector.evaluation import replay  # noqa: E402
 from transition_detector.synth import Subject, simulate  # noqa: E402
 
@@ -263,10 +263,13 @@ def _check_icf(icf: list, offline: list) -> None:
     feature_of = {s.name: s.feature for s in TRANSITIONS}
     by_classifier = [tr for tr in offline if tr.feature == feature_of[tr.name]]  # not the level-step rule
     assert len(by_classifier) >= 2, offline
+    # a W->SD met at a heel strike fires at the other foot's toe-off, up to descent_confirm_s later
+    wait_ns = {"walk_to_stair_descent": int(load_config(None).events.descent_confirm_s * 1e9)}
     for tr in by_classifier:
         ns = int(round(tr.t_s * 1e9)) + 1_000_000_000
-        hit = [m for m in by_stamp.get(ns, []) if m.header.frame_id.startswith(tr.name + "/")]
-        assert hit, (tr, by_stamp.get(ns))
+        hit = [m for at, ms in by_stamp.items() if ns - wait_ns.get(tr.name, 0) <= at <= ns for m in ms
+               if m.header.frame_id.startswith(tr.name + "/") and m.vector.x == pytest.approx(tr.value)]
+        assert len(hit) == 1, (tr, hit)
         m = hit[0]
         assert int(m.vector.z) == names.index(tr.name)
         assert m.header.frame_id == f"{tr.name}/{tr.feature}/{tr.leg}"

@@ -131,7 +131,7 @@ PARAMETERS: dict[str, ParamSpec] = {
         "is used either way",
     ),
     "descent_confirm_s": ParamSpec(
-        0.4, 0.0, 2.0, "s",
+        0.6, 0.0, 2.0, "s",
         "W->SD that meets its cuts at a heel strike fires at the other foot's toe-off if that comes within this "
         "long (the trailing foot leaves the upper step: the descent goes on); a stopping step, after which both "
         "feet stay down, never fires. The transition is stamped at that toe-off, the start of the first swing "
