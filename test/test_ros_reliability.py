@@ -281,11 +281,17 @@ def _alive(pid):
         return False
 
 
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _demo(tmp_path, *args):
     env = ros_env(25)
+    # started as a background job of a non-interactive shell would be (CI, a launch script): SIGINT ignored,
+    # which Python then leaves alone; the demo must still stop on it
     return subprocess.Popen([sys.executable, "-m", "transition_detector.cli", "demo", "--out", str(tmp_path / "d"),
                              *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_ignore_sigint)
 
 
 def _wait_for_course(demo):

@@ -215,6 +215,9 @@ def run(course: str, rate_hz: float, seed: int, out: Path, backend: str, config:
                      "wait_for_subscribers": 3}
     procs: dict[str, subprocess.Popen] = {}
     old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    # Ctrl-C / SIGINT stops the demo even when it was started with SIGINT ignored (a background job of a
+    # non-interactive shell inherits SIG_IGN, and then Python installs no KeyboardInterrupt of its own)
+    old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     ctx = rclpy.Context()
     # rclpy's own handlers would only shut the context down (and SIGTERM would kill
     # the demo before it stops the nodes): the demo handles its signals itself
@@ -228,11 +231,13 @@ def run(course: str, rate_hz: float, seed: int, out: Path, backend: str, config:
     except _Terminated:
         rc = 143
     finally:
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the stopping short
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(sig, signal.SIG_IGN)  # a second one must not cut the stopping short
         mon.node.destroy_node()
         rclpy.try_shutdown(context=ctx)
         _stop([procs[n] for n in ("sensor_bridge", "detector", "recorder") if n in procs])
         signal.signal(signal.SIGTERM, old_term)
+        signal.signal(signal.SIGINT, old_int)
     if rc:
         print("demo: interrupted; nodes stopped", file=sys.stderr)
         return rc
