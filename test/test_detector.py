@@ -627,3 +627,17 @@ def test_a_wobble_just_after_toe_off_is_not_the_swings_flexion_peak():
     assert len(left) == 1 and left[0][2] > 40.0  # the swing's real peak, one per swing
     flight = [tr.name for tr in trs if 103.5 < tr.t_s < 106.5]
     assert flight == ["walk_to_stair_ascent"]
+
+
+def test_an_insole_that_comes_back_loaded_during_a_sit_down_keeps_its_double_support():
+    """A zero insole that reads again 0.3 s into a sit-down: while dead it counted as "may be loaded", and
+    back loaded it is a stance of unknown start, so the sit crossing still has its double support."""
+    from transition_detector import faults as F
+    from transition_detector.sources import synthetic_population
+
+    rec = next(r for r in synthetic_population(5, 1000) if r.name == "S1000-04")
+    sit = [c.t_s for c in rec.changes() if c.target is Mode.SIT and 70.0 < c.t_s < 80.0]
+    assert sit
+    bad = F.zero_insole(rec, "left", 32.8, sit[0] + 0.3)
+    names = [tr.name for tr in replay(bad, Detector.from_yaml()).transitions if sit[0] < tr.t_s < sit[0] + 8.0]
+    assert names == ["walk_to_sit", "sit_to_walk"]

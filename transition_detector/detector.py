@@ -131,10 +131,12 @@ class _Leg:
 
     def revive(self, t: float, load: float) -> None:
         """The insole reads again: take its contact from the load now, without an event (a fault
-        that ends mid-stance is not a heel strike; its swing's MHF is not this stance's)."""
+        that ends mid-stance is not a heel strike; its swing's MHF is not this stance's).  A foot that
+        comes back loaded keeps the "may be loaded" of its dead insole as a stance of unknown start (a
+        sit-down under way keeps its double support)."""
         self.dead = False
         self.contact = load >= self._on
-        self.t_change = t
+        self.t_change = -math.inf if self.contact else t
         self.mhf_done = True
         self.fast = False
         self.theta_mhf = math.nan

@@ -594,7 +594,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
 static void leg_revive(td_leg *g, double t, double load) {
     g->dead = 0;
     g->contact = load >= P_ON;
-    g->t_change = t;
+    g->t_change = g->contact ? -INFINITY : t; /* back loaded: a stance of unknown start */
     g->mhf_done = 1;
     g->fast = 0;
     g->theta_mhf = NAN;
