@@ -59,6 +59,7 @@ CLOCK_BACK_S = 0.1
 _GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this large is gait, not a foot shuffle
 _MHF_MIN_RISE_DEG = 5.0  # a swing's flexion peak stands this far above the stance's lowest angle (a swing: 15-60)
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
+_SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing is off the stairs: the paper's exit judges
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
@@ -821,10 +822,12 @@ class Detector:
 
     def _decide(self, t_s: float, leg: _Leg, ev: int) -> Transition | None:
         if self._mode is Mode.STAIR_DESCENT and not (self._icf2_exit or self._left.dead or self._right.dead
-                                                     or leg.contra_hs != leg.contra_hs):
+                                                     or leg.contra_hs != leg.contra_hs
+                                                     or self._feature(leg, "contra_hs") <= _SD_EXIT_CONTRA_DEG):
             # the descent ends at the level step (_level_step) or at quiet standing.  The paper's ICF-2
             # exit is kept where the level step cannot judge: an insole dead (half the heel strikes are
-            # gone), or the other foot reading airborne at this heel strike (no trailing thigh to read)
+            # gone), or the other foot reading airborne at this heel strike (no trailing thigh to read);
+            # and where the trailing thigh is not flexed (the trailing foot is no longer on a higher step)
             return None
         for bit, feature, decide, target, _cfg, gates, ends, reasons in self._active:
             if ev & bit:

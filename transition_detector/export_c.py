@@ -184,7 +184,8 @@ def _decide_cases(rules: dict) -> str:
     for m in Mode:
         body = []
         if m is Mode.STAIR_DESCENT and rules[m]:  # as Detector._decide (descent_icf2_exit)
-            body.append("        if (!P_ICF2_EXIT && !s->left.dead && !s->right.dead && g->contra_hs == g->contra_hs)\n"
+            body.append("        if (!P_ICF2_EXIT && !s->left.dead && !s->right.dead && g->contra_hs == g->contra_hs &&\n"
+                        "            !(td_feature(s, g, TD_F_CONTRA_HS) <= TD_SD_EXIT_CONTRA_DEG))\n"
                         "            break;\n")
         for spec, cfg, gates in rules[m]:
             n = _cname(spec.name)
@@ -555,6 +556,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
+#define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 
 /* parameters */
 @PARAMS@
