@@ -641,3 +641,18 @@ def test_an_insole_that_comes_back_loaded_during_a_sit_down_keeps_its_double_sup
     bad = F.zero_insole(rec, "left", 32.8, sit[0] + 0.3)
     names = [tr.name for tr in replay(bad, Detector.from_yaml()).transitions if sit[0] < tr.t_s < sit[0] + 8.0]
     assert names == ["walk_to_sit", "sit_to_walk"]
+
+
+def test_off_the_stairs_the_papers_exit_ends_a_descent_the_level_cut_just_misses():
+    """S777-14's first level step after a flight reads the trailing thigh 4.6 deg behind standing, short of the
+    level-step cut (-5 deg); its ICF-2 (2.4 deg) and hs_angle (16.3 deg) are the paper's SD->W.  A trailing thigh
+    at or behind standing is off the stairs, so the paper's exit judges there and the descent ends at that step,
+    not at the next quiet standing."""
+    from transition_detector.sources import synthetic_population
+
+    rec = next(r for r in synthetic_population(15, 777) if r.name == "S777-14")
+    (end,) = [c.t_s for c in rec.changes() if c.source is Mode.STAIR_DESCENT and 34.0 < c.t_s < 35.0]
+    exits = [tr for tr in replay(rec, Detector.from_yaml()).transitions
+             if tr.name == "stair_descent_to_walk" and end < tr.t_s < end + 3.0]
+    assert [(tr.feature, tr.leg) for tr in exits] == [("icf2", "right")]
+    assert exits[0].t_s - end < 1.5 and exits[0].value < 10.0

@@ -127,8 +127,8 @@ PARAMETERS: dict[str, ParamSpec] = {
         "heel strike whose other thigh trails behind (level_contra_deg) or at quiet standing. The first floor step "
         "is a descent step to the thigh, and a contact seen early shrinks every descent step's ICF-2 to a floor "
         "step's: the paper's exit then fires mid-flight (docs/DESIGN.md, \"Real wearers\"). Where the level step "
-        "cannot judge (an insole dead, or the other foot reading airborne at this heel strike) the paper's exit "
-        "is used either way",
+        "cannot judge (an insole dead, or the other foot reading airborne at this heel strike), or where the "
+        "trailing thigh is at or behind standing (off the stairs), the paper's exit is used either way",
     ),
     "descent_confirm_s": ParamSpec(
         0.6, 0.0, 2.0, "s",
