@@ -574,6 +574,14 @@ def test_two_footed_hops_name_no_insole_and_keep_both_heel_strikes():
     assert hs.count("left") == hs.count("right") == 2, hs
 
 
+def _subject(name: str):
+    """One subject of a held-out synthetic population, by name (``S<seed>-<index>``)."""
+    from transition_detector.sources import synthetic_population
+
+    seed, index = name[1:].split("-")
+    return next(r for r in synthetic_population(int(index) + 1, int(seed)) if r.name == name)
+
+
 def _descents(rec, **overrides):
     det = Detector.from_yaml(**overrides)
     return [tr for tr in replay(rec, det).transitions if tr.target is Mode.STAIR_DESCENT]
@@ -583,9 +591,7 @@ def test_a_stopping_step_inside_the_descent_box_gives_no_descent():
     """S2027-01 stops at 83.8 s: the closing swing retracts 15 deg before it lands beside the other foot,
     which stands with its thigh a little flexed (+7.6 deg), so ICF-2 and contra_hs are in the W->SD box.
     Both feet then stay down; a descent would have the trailing foot leave the upper step."""
-    from transition_detector.sources import synthetic_population
-
-    rec = next(r for r in synthetic_population(2, 2027) if r.name == "S2027-01")
+    rec = _subject("S2027-01")
     at_hs = [tr for tr in _descents(rec, descent_confirm_s=0.0) if 83.0 < tr.t_s < 84.5]
     assert len(at_hs) == 1 and at_hs[0].feature == "icf2"  # the paper's rule fires on the stop
     assert not [tr for tr in _descents(rec) if 83.0 < tr.t_s < 85.0]
@@ -615,9 +621,7 @@ def test_a_wobble_just_after_toe_off_is_not_the_swings_flexion_peak():
     """S4242-08's first swing onto a flight (104.5 s) wobbles right after toe-off, below the standing angle,
     before it flexes to 48 deg: that wobble made an "MHF" at ICF-1 -6.9 deg, so SA->W mid-flight and W->SA
     again on the next swing.  A flexion peak stands well above the stance's lowest angle."""
-    from transition_detector.sources import synthetic_population
-
-    rec = next(r for r in synthetic_population(9, 4242) if r.name == "S4242-08")
+    rec = _subject("S4242-08")
     mhf = []
     det = Detector.from_yaml()
     det.set_event_sink(lambda t, leg, kind, x, f: mhf.append((t, leg, x)) if kind == 1 else None)
@@ -633,9 +637,7 @@ def test_an_insole_that_comes_back_loaded_during_a_sit_down_keeps_its_double_sup
     """A zero insole that reads again 0.3 s into a sit-down: while dead it counted as "may be loaded", and
     back loaded it is a stance of unknown start, so the sit crossing still has its double support."""
     from transition_detector import faults as F
-    from transition_detector.sources import synthetic_population
-
-    rec = next(r for r in synthetic_population(5, 1000) if r.name == "S1000-04")
+    rec = _subject("S1000-04")
     sit = [c.t_s for c in rec.changes() if c.target is Mode.SIT and 70.0 < c.t_s < 80.0]
     assert sit
     bad = F.zero_insole(rec, "left", 32.8, sit[0] + 0.3)
@@ -648,9 +650,7 @@ def test_off_the_stairs_the_papers_exit_ends_a_descent_the_level_cut_just_misses
     level-step cut (-5 deg); its ICF-2 (2.4 deg) and hs_angle (16.3 deg) are the paper's SD->W.  A trailing thigh
     at or behind standing is off the stairs, so the paper's exit judges there and the descent ends at that step,
     not at the next quiet standing."""
-    from transition_detector.sources import synthetic_population
-
-    rec = next(r for r in synthetic_population(15, 777) if r.name == "S777-14")
+    rec = _subject("S777-14")
     (end,) = [c.t_s for c in rec.changes() if c.source is Mode.STAIR_DESCENT and 34.0 < c.t_s < 35.0]
     exits = [tr for tr in replay(rec, Detector.from_yaml()).transitions
              if tr.name == "stair_descent_to_walk" and end < tr.t_s < end + 3.0]

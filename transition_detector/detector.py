@@ -841,24 +841,32 @@ class Detector:
                     if not g(self._feature(leg, f)):
                         break
                 else:
-                    if target is Mode.STAIR_DESCENT and self._confirm > 0.0:
-                        other = self._right if leg is self._left else self._left
-                        cut = nearest_end(ends, x)
-                        if other.dead:  # nothing to wait for: the margin of the hysteresis instead
-                            if x <= cut + self._stair_h:
-                                return None
-                        elif other.contact:
-                            self._pend = (t_s + self._confirm, other, (target, leg.name, feature, x, cut,
-                                                                       reasons[leg.name]))
-                            return None
-                    return self._fire(t_s, target, leg.name, feature, x, nearest_end(ends, x), reasons[leg.name])
+                    cut = nearest_end(ends, x)
+                    if target is Mode.STAIR_DESCENT and self._confirm > 0.0 and self._hold_descent(
+                            t_s, leg, (target, leg.name, feature, x, cut, reasons[leg.name])):
+                        return None
+                    return self._fire(t_s, target, leg.name, feature, x, cut, reasons[leg.name])
         return None
+
+    def _hold_descent(self, t_s: float, leg: _Leg, args: tuple) -> bool:
+        """Whether a W->SD met at ``leg``'s heel strike does not fire now: it waits for the other foot's
+        toe-off (``_confirm_descent``); with the other insole dead there is nothing to wait for, so it
+        needs ICF-2 ``stair_hysteresis_deg`` above its cut instead.  ``args``: those of :meth:`_fire`."""
+        other = self._right if leg is self._left else self._left
+        if other.dead:
+            x, cut = args[3], args[4]
+            return x <= cut + self._stair_h
+        if other.contact:
+            self._pend = (t_s + self._confirm, other, args)
+            return True
+        return False
 
     def _confirm_descent(self, t_s: float, evl: int, evr: int) -> Transition | None:
         """A W->SD met at a heel strike fires when the other foot leaves the ground within
         ``descent_confirm_s`` (it leaves the upper step: the descent goes on, and this toe-off starts the
         first swing the descent assistance changes); after a stopping step both feet stay down and it lapses.
-        If the other insole dies meanwhile, it fires now (as it would have at the heel strike)."""
+        If the other insole dies meanwhile, it fires now, without the ICF-2 margin a heel strike whose other
+        insole is already dead needs (:meth:`_hold_descent`)."""
         until, other, args = self._pend
         if self._mode is not Mode.WALK or t_s > until:
             self._pend = None

@@ -747,15 +747,18 @@ static double td_feature(const td_state *s, const td_leg *g, int f) {
 /* Detector._decide: a W->SD met at a heel strike waits for the other foot's toe-off (descent_confirm_s) */
 static int td_descent(td_state *s, double t, int leg, int feature, double x, double thr, td_transition *out) {
     const td_leg *o = leg == TD_LEFT ? &s->right : &s->left;
-    if (P_CONFIRM > 0.0 && o->dead && x <= thr + P_STAIR_H)
-        return 0; /* nothing to wait for: the margin of the hysteresis instead */
-    if (P_CONFIRM > 0.0 && o->contact && !o->dead) {
-        s->pend_until = t + P_CONFIRM;
-        s->pend_leg = leg;
-        s->pend_feature = feature;
-        s->pend_x = x;
-        s->pend_thr = thr;
-        return 0;
+    if (P_CONFIRM > 0.0) { /* Detector._hold_descent */
+        if (o->dead) {
+            if (x <= thr + P_STAIR_H)
+                return 0; /* nothing to wait for: the margin of the hysteresis instead */
+        } else if (o->contact) {
+            s->pend_until = t + P_CONFIRM;
+            s->pend_leg = leg;
+            s->pend_feature = feature;
+            s->pend_x = x;
+            s->pend_thr = thr;
+            return 0;
+        }
     }
     return td_fire(s, t, TD_STAIR_DESCENT, leg, feature, x, thr, out);
 }
