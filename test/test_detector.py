@@ -617,6 +617,32 @@ def test_a_descent_fires_at_the_trailing_toe_off_within_the_confirmation_window(
     assert det.mode_reason == f"icf2 at {late.leg} HS, confirmed at {'right' if late.leg == 'left' else 'left'} toe-off"
 
 
+@pytest.mark.parametrize("name, fault, t0, t1, start, stop", [
+    # a zero left insole since 33.25 s: the first descent step's ICF-2 (13.3 deg) was short of the old 3 deg
+    # margin over the cut, so W->SD came a step late (72.2 -> 73.35 s, 2.2 s after the label)
+    ("S5000-28", "zero_insole", 33.25, 77.59, 71.13, 74.06),
+    # a stuck left insole since 37.23 s: a stopping step at 63.3 s (ICF-2 13.64 deg) cleared that margin by 0.04
+    ("S5000-20", "stuck_insole", 37.23, 86.87, 53.25, 56.82),
+])
+def test_with_the_other_insole_dead_a_descent_waits_for_the_other_thigh_to_leave_its_stance(
+        name, fault, t0, t1, start, stop):
+    """A dead insole has no toe-off to wait for; its thigh has: the trailing leg leaving the upper step flexes
+    (2.6-27 deg within the window, synthetic and Camargo), a stance leg after a stopping step stands still."""
+    from transition_detector import faults as F
+    rec = _subject(name)
+    bad = getattr(F, fault)(rec, "left", t0, t1)
+    trs = [tr for tr in replay(bad, Detector.from_yaml()).transitions if tr.t_s > t0 + 2.0]
+    labelled = [(c.name, c.t_s) for c in bad.changes() if c.t_s > t0 + 2.0]
+    assert [tr.name for tr in trs] == [n for n, _ in labelled]
+    assert all(0.0 < tr.t_s - t < 1.5 for tr, (_, t) in zip(trs, labelled))
+    det = Detector.from_yaml()
+    for row in bad.rows():
+        if det.update(*row) is not None and det.mode is Mode.STAIR_DESCENT and row[0] > start:
+            break
+    assert row[0] - start < 1.5
+    assert det.mode_reason.endswith("confirmed at left thigh leaving its stance (insole dead)")
+
+
 def test_a_wobble_just_after_toe_off_is_not_the_swings_flexion_peak():
     """S4242-08's first swing onto a flight (104.5 s) wobbles right after toe-off, below the standing angle,
     before it flexes to 48 deg: that wobble made an "MHF" at ICF-1 -6.9 deg, so SA->W mid-flight and W->SA

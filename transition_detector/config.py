@@ -135,8 +135,8 @@ PARAMETERS: dict[str, ParamSpec] = {
         "W->SD that meets its cuts at a heel strike fires at the other foot's toe-off if that comes within this "
         "long (the trailing foot leaves the upper step: the descent goes on); a stopping step, after which both "
         "feet stay down, never fires. The transition is stamped at that toe-off, the start of the first swing "
-        "the descent assistance changes. With the other insole dead it fires at the heel strike; 0: always at "
-        "the heel strike (the paper)",
+        "the descent assistance changes. With the other insole dead, its toe-off is read from its thigh (flexed 2 "
+        "deg above its angle at the heel strike); 0: always at the heel strike (the paper)",
     ),
     "level_contra_deg": ParamSpec(
         -5.0, -60.0, 60.0, "deg",

@@ -60,6 +60,9 @@ _GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this lar
 _MHF_MIN_RISE_DEG = 5.0  # a swing's flexion peak stands this far above the stance's lowest angle (a swing: 15-60)
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
 _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing is off the stairs: the paper's exit judges
+# a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
+# trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
+_DEAD_TO_RISE_DEG = 2.0
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
@@ -323,7 +326,6 @@ class Detector:
         self._one_step = bool(ev.one_step_rule)
         self._icf2_exit = bool(ev.descent_icf2_exit)
         self._confirm = ev.descent_confirm_s
-        self._stair_h = ev.stair_hysteresis_deg
         self._level_contra = {
             Mode.STAIR_DESCENT: ev.level_contra_deg if ev.level_contra_deg > -60.0 else -math.inf,
             Mode.STAIR_ASCENT: ev.level_contra_ascent_deg if ev.level_contra_ascent_deg > -60.0 else -math.inf,
@@ -406,7 +408,9 @@ class Detector:
         self._quiet_since = _INF
         self._seat_since = _INF
         self._t_last = -math.inf
-        self._pend = None  # a W->SD waiting for the other foot's toe-off: (until, other leg, _fire arguments)
+        # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
+        self._pend = None
+        self._pend_top = -math.inf  # the other thigh's highest angle since that heel strike
         self._left.ref = self._right.ref = self._ref0
         self._left.seat = self._right.seat = math.nan
         for lg in (self._left, self._right):
@@ -850,14 +854,12 @@ class Detector:
 
     def _hold_descent(self, t_s: float, leg: _Leg, args: tuple) -> bool:
         """Whether a W->SD met at ``leg``'s heel strike does not fire now: it waits for the other foot's
-        toe-off (``_confirm_descent``); with the other insole dead there is nothing to wait for, so it
-        needs ICF-2 ``stair_hysteresis_deg`` above its cut instead.  ``args``: those of :meth:`_fire`."""
+        toe-off (``_confirm_descent``), read from the other thigh when that insole is dead.  ``args``: those
+        of :meth:`_fire`."""
         other = self._right if leg is self._left else self._left
-        if other.dead:
-            x, cut = args[3], args[4]
-            return x <= cut + self._stair_h
-        if other.contact:
-            self._pend = (t_s + self._confirm, other, args)
+        if other.contact or other.dead:
+            self._pend = (t_s + self._confirm, other, other.tf, args)
+            self._pend_top = other.tf
             return True
         return False
 
@@ -865,17 +867,25 @@ class Detector:
         """A W->SD met at a heel strike fires when the other foot leaves the ground within
         ``descent_confirm_s`` (it leaves the upper step: the descent goes on, and this toe-off starts the
         first swing the descent assistance changes); after a stopping step both feet stay down and it lapses.
-        If the other insole dies meanwhile, it fires now, without the ICF-2 margin a heel strike whose other
-        insole is already dead needs (:meth:`_hold_descent`)."""
-        until, other, args = self._pend
+        A dead insole's toe-off is its thigh flexing ``_DEAD_TO_RISE_DEG`` above its angle at the heel
+        strike, at any time since then (after a stopping step the stance thigh stands still or extends)."""
+        until, other, theta0, args = self._pend
         if self._mode is not Mode.WALK or t_s > until:
             self._pend = None
             return None
-        if other.dead or (evl if other is self._left else evr) & _TO:
-            self._pend = None
-            target, leg, feature, x, cut, reason = args
-            return self._fire(t_s, target, leg, feature, x, cut, f"{reason}, confirmed at {other.name} toe-off")
-        return None
+        if other.tf > self._pend_top:
+            self._pend_top = other.tf  # the thigh's highest since the heel strike (the insole may die later)
+        if other.dead:
+            if self._pend_top - theta0 < _DEAD_TO_RISE_DEG * self._scale:
+                return None
+            how = f"{other.name} thigh leaving its stance (insole dead)"
+        elif (evl if other is self._left else evr) & _TO:
+            how = f"{other.name} toe-off"
+        else:
+            return None
+        self._pend = None
+        target, leg, feature, x, cut, reason = args
+        return self._fire(t_s, target, leg, feature, x, cut, f"{reason}, confirmed at {how}")
 
     def _feature(self, leg: _Leg, feature: str) -> float:
         if feature == "icf1":

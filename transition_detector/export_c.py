@@ -154,7 +154,7 @@ def _params(ev) -> str:
         ("ADAPT_ROM", ev.adapt_nominal_rom_deg), ("ADAPT_MIN", ev.adapt_min_scale), ("ADAPT_MARGIN", ev.adapt_margin),
         ("ON", ev.contact_on_n), ("OFF", ev.contact_off_n), ("MIN_SWING", ev.min_swing_s),
         ("MIN_STANCE", ev.min_stance_s), ("VMIN", ev.mhf_min_velocity_dps), ("RISE", ev.stand_rise_deg),
-        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s), ("STAIR_H", ev.stair_hysteresis_deg),
+        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
                ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))),
@@ -493,7 +493,7 @@ typedef struct {
     int mode, initial_mode, stale, started, jump_n;
     double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, jump_t, scale;
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
-    double pend_until, pend_x, pend_thr;
+    double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
     int n_strides;
     int n_hist[2]; /* icf1, icf2 */
     double strides[TD_ADAPT_CAP];
@@ -557,6 +557,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
+#define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
 
 /* parameters */
 @PARAMS@
@@ -747,23 +748,20 @@ static double td_feature(const td_state *s, const td_leg *g, int f) {
 /* Detector._decide: a W->SD met at a heel strike waits for the other foot's toe-off (descent_confirm_s) */
 static int td_descent(td_state *s, double t, int leg, int feature, double x, double thr, td_transition *out) {
     const td_leg *o = leg == TD_LEFT ? &s->right : &s->left;
-    if (P_CONFIRM > 0.0) { /* Detector._hold_descent */
-        if (o->dead) {
-            if (x <= thr + P_STAIR_H)
-                return 0; /* nothing to wait for: the margin of the hysteresis instead */
-        } else if (o->contact) {
-            s->pend_until = t + P_CONFIRM;
-            s->pend_leg = leg;
-            s->pend_feature = feature;
-            s->pend_x = x;
-            s->pend_thr = thr;
-            return 0;
-        }
+    if (P_CONFIRM > 0.0 && (o->contact || o->dead)) { /* Detector._hold_descent */
+        s->pend_until = t + P_CONFIRM;
+        s->pend_leg = leg;
+        s->pend_feature = feature;
+        s->pend_x = x;
+        s->pend_thr = thr;
+        s->pend_theta0 = s->pend_top = o->tf;
+        return 0;
     }
     return td_fire(s, t, TD_STAIR_DESCENT, leg, feature, x, thr, out);
 }
 
-/* Detector._confirm_descent: it fires at that toe-off, lapses after descent_confirm_s (a stopping step) */
+/* Detector._confirm_descent: it fires at that toe-off (a dead insole's: its thigh flexing TD_DEAD_TO_RISE_DEG above
+   its angle at the heel strike), lapses after descent_confirm_s (a stopping step) */
 static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transition *out) {
     const td_leg *o = s->pend_leg == TD_LEFT ? &s->right : &s->left;
     int evo = s->pend_leg == TD_LEFT ? evr : evl;
@@ -772,7 +770,9 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
         s->pend_leg = -1;
         return 0;
     }
-    if (o->dead || (evo & TD_TO)) {
+    if (o->tf > s->pend_top)
+        s->pend_top = o->tf;
+    if (o->dead ? s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale : (evo & TD_TO) != 0) {
         s->pend_leg = -1;
         return td_fire(s, t, TD_STAIR_DESCENT, leg, s->pend_feature, s->pend_x, s->pend_thr, out);
     }
