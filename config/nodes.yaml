@@ -137,7 +137,7 @@ transition_detector:
     max_thigh_rate_dps: 1500.0
     # a stamp this far past the previous one (or before it) is a clock fault: rejected and counted unless the next samples continue from it, then it is a gap [s]
     max_jump_s: 10.0
-    # an insole whose load stays within fault_load_tol_n this long while its thigh swings (flexes by fault_thigh_range_deg from its lowest angle) and the other foot's load changes is stuck (or dead at zero) [s]
+    # an insole whose load stays within fault_load_tol_n this long while its thigh swings (flexes by fault_thigh_range_deg from its lowest angle) and the other foot's load changes is stuck (or dead at zero); at a loaded value 0.4 s (or this, if shorter) is enough: a loaded foot cannot swing [s]
     fault_window_s: 1.2
     # load change that proves an insole alive [N]
     fault_load_tol_n: 2.0

@@ -280,6 +280,49 @@ def test_a_dead_insole_is_named_within_2_s_and_adds_no_transition(kind):
     assert len(out) <= len(base) and all(any(b.name == t.name for b in base) for t in out)
 
 
+def test_an_insole_stuck_loaded_is_named_within_the_swing_it_should_have_lifted_from():
+    """A loaded foot cannot swing: a load frozen mid-stance is named while that leg's next swing is under way
+    (a zero reading needs fault_window_s, longer than a swing, which reads a constant 0 on a live insole)."""
+    rec = simulate("stand:2,walk:12,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
+    t, load = rec.t_s, rec.load_right_n.copy()
+    i0 = int(np.flatnonzero((t > 5.0) & (load > 300.0))[0]) + 20  # 0.1 s into a right stance
+    i_to = i0 + int(np.flatnonzero(load[i0:] < 20.0)[0])
+    i_hs = i_to + int(np.flatnonzero(load[i_to:] >= 40.0)[0])
+    load[i0:] = load[i0]
+    det = Detector.from_yaml()
+    named = None
+    for i, row in enumerate(_rec_like(rec, load_right_n=load).rows()):
+        det.update(*row)
+        if i < i0:
+            assert not det.active_faults
+        elif named is None and "insole_right_stuck" in det.active_faults:
+            named = i
+    assert named is not None and i_to < named <= i_hs, (t[i0], t[i_to], t[i_hs], named and t[named])
+
+
+def test_the_first_quiet_standing_sets_the_standing_angles_and_a_stair_pause_does_not():
+    """The default standing angle (5 deg) is nobody's: a wearer standing at -4/-2 deg had ICF-1 and contra_hs
+    read 2-9 deg off until the tau=2 s learning caught up (low stairs then missed W->SA).  The first quiet
+    standing sets the angles; a pause on a stair (thighs 30 deg apart) is not standing and only learns."""
+    rate = 200.0
+    t = np.arange(0.0, 1.5, 1.0 / rate)
+    det = Detector.from_yaml()
+    for ts in t:
+        det.update(ts, -4.0, -2.0, 350.0, 350.0)
+    assert det.standing_angles() == pytest.approx((-4.0, -2.0), abs=0.05)
+    det = Detector.from_yaml()
+    for ts in t:
+        det.update(ts, 28.0, -2.0, 350.0, 350.0)
+    left, right = det.standing_angles()
+    assert 5.0 < left < 20.0 and 0.0 < right < 5.0  # moved towards the posture by learning, not set to it
+    det = Detector.from_yaml()
+    det.load_wearer({"standing_deg": [1.0, 2.0], "adaptation_scale": 1.0})
+    for ts in t:
+        det.update(ts, -4.0, -2.0, 350.0, 350.0)
+    left, right = det.standing_angles()
+    assert -4.0 < left < 1.0 and -2.0 < right < 2.0 and left > -3.5  # a known wearer keeps learning from theirs
+
+
 def test_one_future_stamp_is_rejected_and_a_real_clock_jump_recovers(demo_recording):
     rec = demo_recording
     base = [t.name for t in replay(rec, Detector.from_yaml()).transitions]

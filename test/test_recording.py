@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -29,7 +31,8 @@ def test_extra_columns_and_no_mode(tmp_path):
     ("0.0,1,2,3,4,walk\n0.0,1,2,3,4,walk\n", r"line 3, column 1 \(time_s\): 0.0 does not increase"),
     ("0.0,1,2,3,4,running\n", r"line 2, column 6 \(mode\): 'running'; allowed: sit walk stair_ascent stair_descent"),
     ("0.0,1,2,3\n", r"line 2: 4 fields, header has 6"),
-    ("0.0,1,nan,3,4,walk\n", r"line 2, column 3 \(thigh_right_deg\): 'nan' is not finite"),
+    ("0.0,1,inf,3,4,walk\n", r"line 2, column 3 \(thigh_right_deg\): 'inf' is not finite"),
+    ("nan,1,2,3,4,walk\n", r"line 2, column 1 \(time_s\): 'nan' is not finite"),
     ("", r"no data rows"),
 ])
 def test_malformed_files_name_line_and_column(tmp_path, body, match):
@@ -38,6 +41,30 @@ def test_malformed_files_name_line_and_column(tmp_path, body, match):
     with pytest.raises(RecordingError, match=match) as e:
         read_csv(p)
     assert "bad.csv" in str(e.value)
+
+
+def test_a_missing_sensor_reading_is_a_dropped_sample_not_a_refused_file(tmp_path, demo_recording):
+    """A dropout written as empty or ``nan`` cells (as ``write_csv`` writes a NaN): the file is read, the
+    detector drops those samples (counted as not finite) and the replay goes on."""
+    from transition_detector import Detector
+    from transition_detector.evaluation import replay
+
+    rec = demo_recording
+    th = rec.thigh_left_deg.copy()
+    th[2000:2010] = np.nan
+    write_csv(replace(rec, thigh_left_deg=th), tmp_path / "d.csv")
+    lines = (tmp_path / "d.csv").read_text().splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.startswith("time_s"))
+    row = lines[head + 3001].split(",")
+    row[3] = ""
+    lines[head + 3001] = ",".join(row)
+    (tmp_path / "d.csv").write_text("\n".join(lines) + "\n")
+    back = read_csv(tmp_path / "d.csv")
+    assert np.isnan(back.thigh_left_deg[2000:2010]).all() and np.isnan(back.load_left_n[3000])
+    det = Detector.from_yaml()
+    got = [t.name for t in replay(back, det).transitions]
+    assert got == [t.name for t in replay(rec, Detector.from_yaml()).transitions]
+    assert det.rejected["not_finite"] == 11
 
 
 def test_missing_column(tmp_path):

@@ -186,7 +186,8 @@ PARAMETERS: dict[str, ParamSpec] = {
     "fault_window_s": ParamSpec(
         1.2, 0.2, 30.0, "s",
         "an insole whose load stays within fault_load_tol_n this long while its thigh swings (flexes by "
-        "fault_thigh_range_deg from its lowest angle) and the other foot's load changes is stuck (or dead at zero)",
+        "fault_thigh_range_deg from its lowest angle) and the other foot's load changes is stuck (or dead at zero); "
+        "at a loaded value 0.4 s (or this, if shorter) is enough: a loaded foot cannot swing",
     ),
     "fault_load_tol_n": ParamSpec(2.0, 0.0, 100.0, "N", "load change that proves an insole alive"),
     "fault_thigh_range_deg": ParamSpec(

@@ -63,6 +63,10 @@ _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing 
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
 # trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
 _DEAD_TO_RISE_DEG = 2.0
+# a loaded insole that does not move while its thigh swings is stuck after this long (a loaded foot cannot swing; an
+# unloaded insole reads a constant 0 through every swing, so a zero one needs fault_window_s, longer than a swing)
+_LOADED_FAULT_S = 0.4
+_STANDING_SPLIT_DEG = 10.0  # standing, the thighs are within this of each other (on a stair they are 25-35 apart)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
@@ -412,6 +416,7 @@ class Detector:
         self._pend = None
         self._pend_top = -math.inf  # the other thigh's highest angle since that heel strike
         self._left.ref = self._right.ref = self._ref0
+        self._ref_new = True  # no standing seen yet: the first quiet standing sets the angles
         self._left.seat = self._right.seat = math.nan
         for lg in (self._left, self._right):
             lg._b = self._boundary
@@ -499,6 +504,7 @@ class Detector:
         if not (self._adapt_min <= scale <= 1.0):
             raise ConfigError(f"wearer.adaptation_scale: {scale} outside [{self._adapt_min}, 1.0]")
         self._left.ref, self._right.ref = sl, sr
+        self._ref_new = False
         self._scale = scale
         self._strides = [scale * self._adapt_rom] * self._adapt_n
         span = self._boundary - self._ref0
@@ -755,6 +761,10 @@ class Detector:
                 self._quiet_since = t_s
             elif t_s - self._quiet_since >= self._quiet_hold:
                 if self._learn_ref:
+                    if self._ref_new and -_STANDING_SPLIT_DEG <= left.tf - right.tf <= _STANDING_SPLIT_DEG:
+                        left.ref = left.tf  # the wearer's first quiet standing: their angles, not the default
+                        right.ref = right.tf
+                        self._ref_new = False
                     k = dt / (self._ref_tau + dt)
                     left.ref += k * (left.tf - left.ref)
                     right.ref += k * (right.tf - right.ref)
@@ -948,10 +958,12 @@ class Detector:
     # -- faults and bad samples -------------------------------------------------------
     def _insole_fault(self, leg: _Leg) -> str:
         """'stuck' / 'zero' when this insole's load has not moved since a heel strike of the other foot
-        showed it dead (:meth:`_airborne_other`), or for ``fault_window_s`` while its thigh swung (flexed by
-        ``fault_thigh_range_deg`` from its lowest angle) and the other insole's load moved."""
+        showed it dead (:meth:`_airborne_other`), or for ``fault_window_s`` (``_LOADED_FAULT_S`` at a loaded value)
+        while its thigh swung (flexed by ``fault_thigh_range_deg`` from its lowest angle) and the other insole's
+        load moved."""
         other = self._right if leg is self._left else self._left
-        if leg.t_anchor <= leg.t_flag or (self._t - leg.t_anchor >= self._fault_win and leg.thmax >= self._fault_range
+        win = self._fault_win if leg.anchor < leg._on else min(self._fault_win, _LOADED_FAULT_S)
+        if leg.t_anchor <= leg.t_flag or (self._t - leg.t_anchor >= win and leg.thmax >= self._fault_range
                                           and other.t_anchor > leg.t_anchor):
             return "zero" if leg.anchor < leg._off else "stuck"
         return ""

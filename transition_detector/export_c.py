@@ -490,7 +490,7 @@ typedef struct {
 
 typedef struct {
     td_leg left, right;
-    int mode, initial_mode, stale, started, jump_n;
+    int mode, initial_mode, stale, started, jump_n, ref_new; /* ref_new: no quiet standing seen yet */
     double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, jump_t, scale;
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
@@ -558,6 +558,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
+#define TD_LOADED_FAULT_S 0.4 /* detector._LOADED_FAULT_S */
+#define TD_STANDING_SPLIT_DEG 10.0 /* detector._STANDING_SPLIT_DEG */
 
 /* parameters */
 @PARAMS@
@@ -846,6 +848,11 @@ static int td_quiet(td_state *s, double t, double dt) {
             s->quiet_since = t;
         } else if (t - s->quiet_since >= P_QUIET_HOLD) {
             if (P_LEARN_REF) {
+                if (s->ref_new && -TD_STANDING_SPLIT_DEG <= L->tf - R->tf && L->tf - R->tf <= TD_STANDING_SPLIT_DEG) {
+                    L->ref = L->tf; /* the wearer's first quiet standing: their angles, not the default */
+                    R->ref = R->tf;
+                    s->ref_new = 0;
+                }
                 k = dt / (P_REF_TAU + dt);
                 L->ref += k * (L->tf - L->ref);
                 R->ref += k * (R->tf - R->ref);
@@ -959,7 +966,8 @@ static void td_adapt(td_state *s, int evl, int evr) {
 static int td_insole_fault(const td_state *s, const td_leg *g, const td_leg *o) {
     if (g->t_anchor <= g->t_flag)
         return 1;
-    return s->t - g->t_anchor >= P_FAULT_WIN && g->thmax >= P_FAULT_RANGE && o->t_anchor > g->t_anchor;
+    double win = g->anchor < P_ON ? P_FAULT_WIN : fmin(P_FAULT_WIN, TD_LOADED_FAULT_S);
+    return s->t - g->t_anchor >= win && g->thmax >= P_FAULT_RANGE && o->t_anchor > g->t_anchor;
 }
 
 static void td_fault(td_state *s, int k, double t) {
@@ -1050,6 +1058,7 @@ void td_reset(td_state *s) {
     s->t_last = -INFINITY;
     s->pend_leg = -1;
     s->left.ref = s->right.ref = P_REF0;
+    s->ref_new = 1;
     s->left.seat = s->right.seat = NAN;
     s->left.b = s->right.b = P_BOUNDARY;
     s->left.h = s->right.h = P_SIT_H;

@@ -180,10 +180,14 @@ def _samples(p: Path, reader, cols: list[int], mcol: int | None,
 
 
 def _parse_numbers(p: Path, lineno: int, row: list[str], cols: list[int]) -> list[float]:
-    """The finite numbers in fields ``cols`` of one row, in ``COLUMNS`` order."""
+    """The numbers in fields ``cols`` of one row, in ``COLUMNS`` order: time finite; a sensor cell may be empty or
+    ``nan`` (missing, NaN), never another non-number or an infinity."""
     values = []
-    for ci, name in zip(cols, COLUMNS):
+    for k, (ci, name) in enumerate(zip(cols, COLUMNS)):
         cell = row[ci].strip()
+        if k and (cell == "" or cell.lower() == "nan"):
+            values.append(math.nan)  # a sensor reading missing from this sample: the detector drops the sample
+            continue
         try:
             v = float(cell)
         except ValueError:
