@@ -183,9 +183,9 @@ def _parse_numbers(p: Path, lineno: int, row: list[str], cols: list[int]) -> lis
     """The numbers in fields ``cols`` of one row, in ``COLUMNS`` order: time finite; a sensor cell may be empty or
     ``nan`` (missing, NaN), never another non-number or an infinity."""
     values = []
-    for k, (ci, name) in enumerate(zip(cols, COLUMNS)):
+    for ci, name in zip(cols, COLUMNS):
         cell = row[ci].strip()
-        if k and (cell == "" or cell.lower() == "nan"):
+        if name != "time_s" and (cell == "" or cell.lower() == "nan"):
             values.append(math.nan)  # a sensor reading missing from this sample: the detector drops the sample
             continue
         try:
