@@ -139,7 +139,7 @@ transition_detector:
     max_jump_s: 10.0
     # an insole whose load stays within fault_load_tol_n this long while its thigh swings (flexes by fault_thigh_range_deg from its lowest angle) and the other foot's load changes is stuck (or dead at zero); at a loaded value 0.4 s (or this, if shorter) is enough: a loaded foot cannot swing [s]
     fault_window_s: 1.2
-    # load change that proves an insole alive [N]
+    # load change that proves a loaded insole alive; an unloaded insole is proven alive only by a contact (contact_on_n), so noise on a dead line is not life [N]
     fault_load_tol_n: 2.0
     # flexion from the thigh's lowest angle (a swing) that must move a live insole [deg]
     fault_thigh_range_deg: 20.0

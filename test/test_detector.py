@@ -259,6 +259,75 @@ def test_encoder_spikes_are_dropped_named_and_add_no_transition(demo_recording):
     assert "encoder_left_spike" in seen and det.fault_counts["encoder_left_spike"] == len(idx)
 
 
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 8])
+def test_a_spike_lasting_several_samples_is_dropped_whole_at_100_hz(n):
+    """The rate limit grew with the time since the last accepted sample, so at 100 Hz the third sample of a +40 deg
+    spike passed it (1500 deg/s x 30 ms = 45 deg) and read as a swing: W->SA on level ground.  Within a spike a
+    sample is now judged against where the thigh was heading."""
+    rec = simulate("stand:2,walk:20,stand:2", Subject(name="p", rate_hz=100.0), seed=11)
+    base = [t.name for t in replay(rec, Detector.from_yaml()).transitions]
+    th = rec.thigh_left_deg.copy()
+    starts = np.arange(250, len(th) - 10, 137)  # every 1.37 s, so every phase of the gait is hit
+    for k in range(n):
+        th[starts + k] += 40.0
+    det = Detector.from_yaml()
+    out = [tr.name for row in _rec_like(rec, thigh_left_deg=th).rows() if (tr := det.update(*row))]
+    assert out == base
+    if n > 4:  # 50 ms and longer: may be taken for a step of the angle (a restart), never for motion
+        return
+    assert det.rejected["spike"] == n * len(starts)
+    assert det.fault_counts["encoder_left_spike"] == n * len(starts)
+    assert det.fault_counts["dropout"] == 0 and det.gaps == 0  # a spike is not a gap
+
+
+def test_a_zero_insole_reading_noise_stays_named_and_adds_no_transition():
+    """A dead line is not silent.  A zero insole reading 0-9 N of noise moved the 2 N liveness anchor, so it was
+    named at a heel strike of the other foot and revived at the next noise sample, over and over: each revival took
+    the noise for a foot in swing.  An unloaded insole now lives only by a contact (contact_on_n)."""
+    rec = simulate("stand:2,walk:12,stairs_up:6,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
+    base = [t.name for t in replay(rec, Detector.from_yaml()).transitions]
+    t = rec.t_s
+    right = rec.load_right_n.copy()
+    i0 = int(np.searchsorted(t, 4.0))
+    right[i0:] = np.abs(np.random.default_rng(0).normal(0.0, 3.0, len(t) - i0))
+    det = Detector.from_yaml()
+    named = None
+    out = []
+    for i, row in enumerate(_rec_like(rec, load_right_n=right).rows()):
+        tr = det.update(*row)
+        if tr:
+            out.append(tr.name)
+        if named is None:
+            if "insole_right_zero" in det.active_faults:
+                named = t[i]
+        else:
+            assert "insole_right_zero" in det.active_faults, (named, t[i])
+    assert named is not None and named - t[i0] <= 2.0
+    assert out == base
+
+
+def test_a_second_insole_failing_is_named_too():
+    """Liveness asked the other insole's load to have moved since this one's stopped, which a dead insole never
+    does: with the right insole reading zero, the left one then sticking was never named."""
+    rec = simulate("stand:2,walk:16,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
+    t = rec.t_s
+    right = rec.load_right_n.copy()
+    left = rec.load_left_n.copy()
+    i0 = int(np.searchsorted(t, 4.0))
+    i1 = int(np.flatnonzero((t > 9.0) & (left > 300.0))[0]) + 20  # mid-stance: stuck loaded
+    right[i0:] = 0.0
+    left[i1:] = left[i1]
+    det = Detector.from_yaml()
+    named = {}
+    for i, row in enumerate(_rec_like(rec, load_left_n=left, load_right_n=right).rows()):
+        det.update(*row)
+        for f in det.active_faults:
+            named.setdefault(f, t[i])
+    assert set(named) == {"insole_right_zero", "insole_left_stuck"}, named
+    assert named["insole_right_zero"] - t[i0] <= 2.0
+    assert named["insole_left_stuck"] - t[i1] <= 2.0
+
+
 @pytest.mark.parametrize("kind", ["stuck", "zero"])
 def test_a_dead_insole_is_named_within_2_s_and_adds_no_transition(kind):
     rec = simulate("stand:2,walk:12,stairs_up:6,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=6)

@@ -189,7 +189,11 @@ PARAMETERS: dict[str, ParamSpec] = {
         "fault_thigh_range_deg from its lowest angle) and the other foot's load changes is stuck (or dead at zero); "
         "at a loaded value 0.4 s (or this, if shorter) is enough: a loaded foot cannot swing",
     ),
-    "fault_load_tol_n": ParamSpec(2.0, 0.0, 100.0, "N", "load change that proves an insole alive"),
+    "fault_load_tol_n": ParamSpec(
+        2.0, 0.0, 100.0, "N",
+        "load change that proves a loaded insole alive; an unloaded insole is proven alive only by a contact "
+        "(contact_on_n), so noise on a dead line is not life"
+    ),
     "fault_thigh_range_deg": ParamSpec(
         20.0, 1.0, 180.0, "deg", "flexion from the thigh's lowest angle (a swing) that must move a live insole"
     ),

@@ -71,6 +71,13 @@ _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
 _SPIKE_PERSIST_S = 0.05
+# within a spike, a sample ends it when each thigh is back where it was heading (last accepted angle + velocity x
+# elapsed) to within one sample at max_thigh_rate_dps + _SPIKE_NOISE_DEG + _SPIKE_ACC_DPS2 x (2 velocity_tau_s x e +
+# e^2 / 2): the filtered velocity's lag and the thigh's acceleration over the elapsed e.  Measured prediction error on
+# clean data (synthetic at 100 Hz and 1 kHz, Camargo at 200 Hz, up to 60 ms): at least 1.7 deg inside it; a +-40 deg
+# spike stays outside it for 50 ms at 100 Hz and above, so a spike of several samples cannot be taken as motion
+_SPIKE_ACC_DPS2 = 1.0e4
+_SPIKE_NOISE_DEG = 2.0
 _LEVEL_CONTRA_DEG = -6.0  # adaptation learns from steps whose other thigh trails at least this far behind
 
 #: Reasons a sample is rejected, the keys of :attr:`Detector.rejected`.
@@ -249,7 +256,16 @@ class _Leg:
             self.rise_armed = self._rise > 0.0
         # insole liveness: the load must move while the thigh swings
         # (a swing flexes the thigh from its lowest point; a stance only extends it)
-        if load - self.anchor > self._tol or self.anchor - load > self._tol:
+        # (an unloaded insole lives by a contact, so noise in swing or on a dead line is not life; a loaded one by a
+        # change of fault_load_tol_n: a sit-down moves loaded feet by only ~10 %, so no wider band is safe)
+        anchor = self.anchor
+        if anchor < self._on:
+            moved = load >= self._on
+            if load < anchor:
+                self.anchor = load  # the lowest unloaded reading names the fault (zero or stuck), not its start
+        else:
+            moved = load - anchor > self._tol or anchor - load > self._tol
+        if moved:
             self.anchor = load
             self.t_anchor = t
             self.thmin = theta
@@ -311,6 +327,7 @@ class Detector:
     def _bind(self, ev: EventConfig) -> None:
         """The event parameters as attributes, read once (the per-sample path reads no config)."""
         self._tau = ev.velocity_tau_s
+        self._spike_lag = 2.0 * self._tau  # the two low-pass stages' delay of the velocity
         self._max_gap = ev.max_gap_s
         self._resync = ev.resync_s
         self._neg_tol = -ev.load_negative_tolerance_n
@@ -423,6 +440,7 @@ class Detector:
             lg._h = self._sit_h
         self._dt_typ = 0.0
         self._spike_since = _INF
+        self._spike_t = _INF  # the last rejected spike sample
         self._jump_t = math.nan
         self._jump_n = 0
         self._fault_t = dict.fromkeys(FAULTS, -_INF)  # last time each transient fault was seen
@@ -577,22 +595,34 @@ class Detector:
             self._restart(t_s, thigh_left_deg, thigh_right_deg, ll, lr)
             return None
         # an encoder spike: faster than a thigh can move
-        lim = self._max_rate * dt
-        if (thigh_left_deg - left.raw > lim or left.raw - thigh_left_deg > lim
-                or thigh_right_deg - right.raw > lim or right.raw - thigh_right_deg > lim):
-            return self._spike(t_s, thigh_left_deg, thigh_right_deg, ll, lr, lim)
+        if self._spike_since == _INF:
+            lim = self._max_rate * dt
+            dl = thigh_left_deg - left.raw
+            dr = thigh_right_deg - right.raw
+        else:  # within a spike: against where each thigh was heading, so the limit does not grow with the spike
+            lim = (self._max_rate * (t_s - self._spike_t) + _SPIKE_NOISE_DEG
+                   + _SPIKE_ACC_DPS2 * dt * (self._spike_lag + 0.5 * dt))
+            dl = thigh_left_deg - left.raw - left.v * dt
+            dr = thigh_right_deg - right.raw - right.v * dt
+        if dl > lim or -dl > lim or dr > lim or -dr > lim:
+            return self._spike(t_s, thigh_left_deg, thigh_right_deg, ll, lr, dl > lim or -dl > lim,
+                               dr > lim or -dr > lim)
+        ended = self._spike_since != _INF
         self._spike_since = _INF
         a = dt / (self._tau + dt)
         inv_dt = 1.0 / dt
         evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
         evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
-        return self._machine(t_s, dt, evl, evr, ll, lr)
+        return self._machine(t_s, dt, evl, evr, ll, lr, ended)
 
-    def _machine(self, t_s: float, dt: float, evl: int, evr: int, ll: float, lr: float) -> Transition | None:
+    def _machine(self, t_s: float, dt: float, evl: int, evr: int, ll: float, lr: float,
+                 after_spike: bool = False) -> Transition | None:
         """A valid sample, after the legs have stepped: faults, posture, then the state machine."""
         self.samples += 1
         typ = self._dt_typ
-        if dt > 3.0 * typ:  # a late sample: a dropout
+        if after_spike:
+            pass  # the samples between were a spike, not missing: neither a dropout nor the sample period
+        elif dt > 3.0 * typ:  # a late sample: a dropout
             if typ > 0.0:
                 self._fault("dropout", t_s)
             else:
@@ -960,11 +990,11 @@ class Detector:
         """'stuck' / 'zero' when this insole's load has not moved since a heel strike of the other foot
         showed it dead (:meth:`_airborne_other`), or for ``fault_window_s`` (``_LOADED_FAULT_S`` at a loaded value)
         while its thigh swung (flexed by ``fault_thigh_range_deg`` from its lowest angle) and the other insole's
-        load moved."""
+        load moved (or that insole is dead itself: a second insole failing is named too)."""
         other = self._right if leg is self._left else self._left
         win = self._fault_win if leg.anchor < leg._on else min(self._fault_win, _LOADED_FAULT_S)
         if leg.t_anchor <= leg.t_flag or (self._t - leg.t_anchor >= win and leg.thmax >= self._fault_range
-                                          and other.t_anchor > leg.t_anchor):
+                                          and (other.t_anchor > leg.t_anchor or other.dead)):
             return "zero" if leg.anchor < leg._off else "stuck"
         return ""
 
@@ -972,7 +1002,7 @@ class Detector:
         self.fault_counts[name] += 1
         self._fault_t[name] = t_s
 
-    def _spike(self, t_s: float, thl: float, thr: float, ll: float, lr: float, lim: float) -> None:
+    def _spike(self, t_s: float, thl: float, thr: float, ll: float, lr: float, bad_l: bool, bad_r: bool) -> None:
         """Drop a sample whose thigh jumped faster than ``max_thigh_rate_dps``;
         a jump that persists past ``_SPIKE_PERSIST_S`` is a new level: restart there."""
         if self._spike_since != _INF and t_s - self._spike_since > _SPIKE_PERSIST_S:
@@ -982,11 +1012,13 @@ class Detector:
             self._restart(t_s, thl, thr, ll, lr)
             return None
         self.rejected["spike"] += 1
-        for leg, th in ((self._left, thl), (self._right, thr)):
-            if th - leg.raw > lim or leg.raw - th > lim:
-                self._fault(f"encoder_{leg.name}_spike", t_s)
+        if bad_l:
+            self._fault("encoder_left_spike", t_s)
+        if bad_r:
+            self._fault("encoder_right_spike", t_s)
         if self._spike_since == _INF:
             self._spike_since = t_s
+        self._spike_t = t_s
         return None
 
     def _time_fault(self, t_s: float) -> bool:

@@ -491,7 +491,7 @@ typedef struct {
 typedef struct {
     td_leg left, right;
     int mode, initial_mode, stale, started, jump_n, ref_new; /* ref_new: no quiet standing seen yet */
-    double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, jump_t, scale;
+    double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, spike_t, jump_t, scale;
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
     int n_strides;
@@ -551,6 +551,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_TO 16  /* internal: toe-off */
 #define TD_ADAPT_KEEP 256
 #define TD_SPIKE_PERSIST_S 0.05
+#define TD_SPIKE_ACC_DPS2 1.0e4
+#define TD_SPIKE_NOISE_DEG 2.0
 #define TD_LEVEL_CONTRA_DEG (-6.0)
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
@@ -611,6 +613,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
     double tf = tf_old + a * (theta - tf_old);
     double v = g->v + a * ((tf - tf_old) * inv_dt - g->v);
     double b;
+    int moved;
     int ev = 0;
     g->tf = tf;
     g->v = v;
@@ -708,7 +711,15 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
     } else if (tf >= g->seat - 0.5 * P_RISE) { /* false while the seat is unknown (NaN) */
         g->rise_armed = P_RISE > 0.0;
     }
-    if (load - g->anchor > P_TOL || g->anchor - load > P_TOL) {
+    /* insole liveness: an unloaded insole lives by a contact, a loaded one by a change of P_TOL */
+    if (g->anchor < P_ON) {
+        moved = load >= P_ON;
+        if (load < g->anchor)
+            g->anchor = load;
+    } else {
+        moved = load - g->anchor > P_TOL || g->anchor - load > P_TOL;
+    }
+    if (moved) {
         g->anchor = load;
         g->t_anchor = t;
         g->thmin = theta;
@@ -967,7 +978,7 @@ static int td_insole_fault(const td_state *s, const td_leg *g, const td_leg *o) 
     if (g->t_anchor <= g->t_flag)
         return 1;
     double win = g->anchor < P_ON ? P_FAULT_WIN : fmin(P_FAULT_WIN, TD_LOADED_FAULT_S);
-    return s->t - g->t_anchor >= win && g->thmax >= P_FAULT_RANGE && o->t_anchor > g->t_anchor;
+    return s->t - g->t_anchor >= win && g->thmax >= P_FAULT_RANGE && (o->t_anchor > g->t_anchor || o->dead);
 }
 
 static void td_fault(td_state *s, int k, double t) {
@@ -987,8 +998,8 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     leg_restart(&s->right, t, thr, lr);
 }
 
-static void td_spike(td_state *s, double t, double thl, double thr, double ll, double lr, double lim) {
-    td_leg *L = &s->left, *R = &s->right;
+static void td_spike(td_state *s, double t, double thl, double thr, double ll, double lr, int bad_l,
+                     int bad_r) {
     if (s->spike_since != INFINITY && t - s->spike_since > TD_SPIKE_PERSIST_S) {
         s->spike_since = INFINITY; /* not a spike: the angle stepped; accept it as after a gap */
         s->samples++;
@@ -997,12 +1008,13 @@ static void td_spike(td_state *s, double t, double thl, double thr, double ll, d
         return;
     }
     s->rejected[TD_R_SPIKE]++;
-    if (thl - L->raw > lim || L->raw - thl > lim)
+    if (bad_l)
         td_fault(s, TD_FAULT_ENCODER_LEFT_SPIKE, t);
-    if (thr - R->raw > lim || R->raw - thr > lim)
+    if (bad_r)
         td_fault(s, TD_FAULT_ENCODER_RIGHT_SPIKE, t);
     if (s->spike_since == INFINITY)
         s->spike_since = t;
+    s->spike_t = t;
 }
 
 static int td_time_fault(td_state *s, double t) {
@@ -1064,6 +1076,7 @@ void td_reset(td_state *s) {
     s->left.h = s->right.h = P_SIT_H;
     s->dt_typ = 0.0;
     s->spike_since = INFINITY;
+    s->spike_t = INFINITY;
     s->jump_t = NAN;
     s->jump_n = 0;
     for (i = 0; i < TD_N_FAULTS; i++)
@@ -1098,8 +1111,8 @@ void td_init(td_state *s) { td_init_mode(s, -1); }
 int td_update(td_state *s, double t, double thl, double thr, double ll, double lr, td_transition *out) {
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
-    int ok, fine, evl, evr, lc, rc;
-    double dt, lim, typ, a, inv_dt;
+    int ok, fine, evl, evr, lc, rc, bad_l, bad_r, ended;
+    double dt, lim, typ, a, inv_dt, dl, dr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && P_NEG_TOL <= ll &&
@@ -1128,15 +1141,30 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         td_restart(s, t, thl, thr, ll, lr);
         return 0;
     }
-    lim = P_MAX_RATE * dt; /* an encoder spike: faster than a thigh can move */
-    if (thl - L->raw > lim || L->raw - thl > lim || thr - R->raw > lim || R->raw - thr > lim) {
-        td_spike(s, t, thl, thr, ll, lr, lim);
+    /* an encoder spike: faster than a thigh can move; within a spike, against where each thigh was heading */
+    if (s->spike_since == INFINITY) {
+        lim = P_MAX_RATE * dt;
+        dl = thl - L->raw;
+        dr = thr - R->raw;
+    } else {
+        lim = P_MAX_RATE * (t - s->spike_t) + TD_SPIKE_NOISE_DEG +
+              TD_SPIKE_ACC_DPS2 * dt * (2.0 * P_TAU + 0.5 * dt);
+        dl = thl - L->raw - L->v * dt;
+        dr = thr - R->raw - R->v * dt;
+    }
+    bad_l = dl > lim || -dl > lim;
+    bad_r = dr > lim || -dr > lim;
+    if (bad_l || bad_r) {
+        td_spike(s, t, thl, thr, ll, lr, bad_l, bad_r);
         return 0;
     }
+    ended = s->spike_since != INFINITY;
     s->spike_since = INFINITY;
     s->samples++;
     typ = s->dt_typ;
-    if (dt > 3.0 * typ) {
+    if (ended) {
+        /* the samples between were a spike, not missing: neither a dropout nor the sample period */
+    } else if (dt > 3.0 * typ) {
         if (typ > 0.0)
             td_fault(s, TD_FAULT_DROPOUT, t);
         else
