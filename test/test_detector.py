@@ -55,10 +55,11 @@ def test_threshold_and_model_backends_identical_on_long_recordings():
 
 
 def _stand(det, n, dt, t=0.0):
-    """Feed ``n`` quiet-standing samples ``dt`` apart after ``t``; returns the last stamp."""
-    for _ in range(n):
+    """Feed ``n`` quiet-standing samples ``dt`` apart after ``t``; returns the last stamp.  The loads sway by
+    1 N, as a standing wearer's do (four channels repeating exactly are held readings, not a standing)."""
+    for k in range(n):
         t += dt
-        det.update(t, 5.0, 5.0, 350.0, 350.0)
+        det.update(t, 5.0, 5.0, 350.0 + k % 2, 350.0)
     return t
 
 
@@ -79,7 +80,7 @@ def test_bad_samples_are_counted_not_raised():
     assert det.update(None, 5.0, 5.0, 350.0, 350.0) is None
     assert det.update(t + 0.005, "5", 5.0, 350.0, 350.0) is None
     assert det.rejected == {"not_finite": 4, "not_numeric": 2, "angle_range": 2, "load_negative": 1,
-                            "time_not_increasing": 1, "time_jump": 1, "spike": 0}
+                            "time_not_increasing": 1, "time_jump": 1, "spike": 0, "zero_filled": 0}
     assert det.samples == before
     det.update(t + 0.005, 5.0, 5.0, -3.0, 350.0)  # small offset: accepted as 0 N
     assert det.samples == before + 1
@@ -146,9 +147,9 @@ def test_quiet_standing_ends_a_stair_mode_unless_disabled(mode):
     t = _stand(det, 40, 0.005)  # fresh after resync, not yet quiet for standing_hold_s
     det.set_mode(mode)
     got = []
-    for _ in range(200):
+    for k in range(200):
         t += 0.005
-        tr = det.update(t, 5.0, 5.0, 350.0, 350.0)
+        tr = det.update(t, 5.0, 5.0, 350.0 + k % 3, 350.0)  # a standing wearer's sway moves the insoles
         if tr is not None:
             got.append(tr)
     assert len(got) == 1 and got[0].source == mode and got[0].target == Mode.WALK
@@ -157,8 +158,36 @@ def test_quiet_standing_ends_a_stair_mode_unless_disabled(mode):
     off = Detector.from_yaml(standing_ends_stairs=0.0)
     t = _stand(off, 40, 0.005)
     off.set_mode(mode)
-    assert all(off.update(t + 0.005 * (i + 1), 5.0, 5.0, 350.0, 350.0) is None for i in range(200))
+    assert all(off.update(t + 0.005 * (i + 1), 5.0, 5.0, 350.0 + i % 3, 350.0) is None for i in range(200))
     assert off.mode == mode
+
+
+def test_readings_held_by_a_bridge_are_no_standing_and_no_gait_event():
+    """A bridge that repeats the last reading while the sensors are lost: all four channels frozen mid-flight
+    read as standing still (SD->W, then W->SD at the next step), and the swing frozen mid-flexion made a
+    "flexion peak" where its velocity decayed.  Readings that repeat exactly from a sample taken while a thigh
+    moved are held: no gait event, no standing.  (A still thigh may repeat: noise-free data stands still.)"""
+    held = 0
+    for course, mode in (("stand:2,walk:4,stairs_down:10,walk:4,stand:2", Mode.STAIR_DESCENT),
+                         ("stand:2,walk:4,stairs_up:10,walk:4,stand:2", Mode.STAIR_ASCENT)):
+        rec = simulate(course, Subject(name="h", rate_hz=100.0), seed=8)
+        base = [tr.name for tr in replay(rec, Detector.from_yaml()).transitions]
+        t = rec.t_s
+        (start,) = [c.t_s for c in rec.changes() if c.target is mode]
+        v = np.abs(np.gradient(rec.thigh_left_deg, t))
+        for i0 in np.flatnonzero((t > start + 1.0) & (t < start + 7.0) & (v > 100.0))[::7]:  # a thigh swinging
+            i1 = int(np.searchsorted(t, t[i0] + 1.0))
+            cols = {}
+            for k in ("thigh_left_deg", "thigh_right_deg", "load_left_n", "load_right_n"):
+                x = getattr(rec, k).copy()
+                x[i0:i1] = x[i0]
+                cols[k] = x
+            det = Detector.from_yaml()
+            trs = replay(_rec_like(rec, **cols), det).transitions
+            assert [tr.name for tr in trs] == base, (mode, t[i0])
+            held += det.fault_counts["dropout"]  # the readings' return is a dropout's end
+    assert held >= 8
+
 
 
 # -- real wearers (issue 8) -------------------------------------------------------------
@@ -273,7 +302,8 @@ def test_a_spike_lasting_several_samples_is_dropped_whole_at_100_hz(n):
     det = Detector.from_yaml()
     out = [tr.name for row in _rec_like(rec, thigh_left_deg=th).rows() if (tr := det.update(*row))]
     assert out == base
-    if n > 4:  # 50 ms and longer: may be taken for a step of the angle (a restart), never for motion
+    if n > 5:  # longer than 50 ms: a step of the angle (a restart that keeps the mode), never motion
+        assert det.gaps > 0
         return
     assert det.rejected["spike"] == n * len(starts)
     assert det.fault_counts["encoder_left_spike"] == n * len(starts)
@@ -328,6 +358,81 @@ def test_a_second_insole_failing_is_named_too():
     assert named["insole_left_stuck"] - t[i1] <= 2.0
 
 
+@pytest.mark.parametrize("course, how", [
+    ("stand:3,sit:5,stand:2,walk:4,stand:2", "the feet carry the standing load"),
+    ("sit:5,stand:2,walk:4,stand:2", "no standing seen yet"),
+])
+def test_a_stand_up_fires_at_seat_off_before_the_thighs_move(course, how):
+    """A sit-to-stand begins with 0.35-0.6 s of trunk flexion, the thighs still on the seat and the feet taking
+    the weight (Schenkman et al. 1990).  The thigh's rise (8 deg below the seated angle) came 0.3 s after
+    seat-off; the feet carrying the body again is seat-off itself."""
+    p = 0.5
+    rec = simulate(course, Subject(name="m", rate_hz=200.0, rise_momentum_s=p), seed=3)
+    (label,) = [c.t_s for c in rec.changes() if c.source is Mode.SIT]
+    det = Detector.from_yaml()
+    trs = [tr for tr in replay(rec, det).transitions if tr.name == "sit_to_walk"]
+    assert len(trs) == 1 and trs[0].feature == "foot_load"
+    assert 0.0 < trs[0].t_s - label <= p  # during the momentum phase: the thighs have not left the seat yet
+    i = int(np.searchsorted(rec.t_s, trs[0].t_s))
+    seat = rec.thigh_left_deg[int(np.searchsorted(rec.t_s, label - 0.5))]
+    assert abs(rec.thigh_left_deg[i] - seat) < 3.0
+    det = Detector.from_yaml()
+    for row in rec.rows():
+        if det.update(*row) is not None and det.mode is Mode.WALK and row[0] > label - 1.0:
+            break
+    assert det.mode_reason.startswith("seat-off") and how in det.mode_reason
+
+
+def test_feet_that_read_the_same_seated_as_standing_leave_the_stand_up_to_the_thigh():
+    """A contact switch (or a kinematic contact) reads a seated foot as loaded as a standing one: the seat took
+    no weight that the feet could take back, so the stand-up is the thigh's rise, as before."""
+    rec = simulate("stand:3,sit:5,stand:2,walk:4,stand:2", Subject(name="m", rate_hz=200.0, rise_momentum_s=0.5),
+                   seed=3)
+    switch = {k: np.where(getattr(rec, k) >= 40.0, 350.0, 0.0) for k in ("load_left_n", "load_right_n")}
+    (sit,) = [c.t_s for c in rec.changes() if c.target is Mode.SIT]
+    (label,) = [c.t_s for c in rec.changes() if c.source is Mode.SIT]
+    det = Detector.from_yaml()
+    trs, named = [], set()
+    for row in _rec_like(rec, **switch).rows():
+        tr = det.update(*row)
+        if tr is not None and tr.name == "sit_to_walk":
+            trs.append(tr)
+        if sit - 0.5 <= row[0] <= label + 2.0:
+            named.update(det.active_faults)
+    assert len(trs) == 1 and trs[0].feature != "foot_load" and 0.5 < trs[0].t_s - label < 1.5
+    assert not named  # a constant load through the sit-down, both thighs flexing together, is not a stuck insole
+
+
+def test_a_zero_filled_reading_while_seated_is_a_dropout_not_a_stand_up():
+    """A bridge that fills lost readings with zeros: 0.5 s of all-zero samples under a seated wearer.  The
+    jump to 0 deg persisted past the spike window, so it was taken for an angle step, and the posture after it
+    (thighs at 0: upright) gave S->W, then W->S when the readings came back."""
+    rec = simulate("stand:2,sit:6,stand:1,walk:3,stand:1", Subject(name="z", rate_hz=100.0), seed=4)
+    base = [t.name for t in replay(rec, Detector.from_yaml()).transitions]
+    (sit,) = [c.t_s for c in rec.changes() if c.target is Mode.SIT]
+    t = rec.t_s
+    zero = (t >= sit + 3.0) & (t < sit + 3.5)
+    cols = {k: np.where(zero, 0.0, getattr(rec, k))
+            for k in ("thigh_left_deg", "thigh_right_deg", "load_left_n", "load_right_n")}
+    det = Detector.from_yaml()
+    out = [tr.name for row in _rec_like(rec, **cols).rows() if (tr := det.update(*row))]
+    assert out == base
+    assert det.rejected["zero_filled"] == int(zero.sum()) and det.fault_counts["dropout"] >= 1
+
+
+def test_with_both_insoles_dead_a_sit_down_is_still_a_sit_down():
+    """Refusing the sit crossing when both insoles are dead read the sit-down's flexion as a swing's peak:
+    W->SA at ICF-1 70 deg while the wearer sat.  The thighs alone (together, the same way, slowly) decide."""
+    rec = simulate("stand:2,walk:8,stand:1,sit:5,stand:1,walk:3,stand:1", Subject(name="b", rate_hz=200.0), seed=5)
+    t = rec.t_s
+    dead = t >= 4.0
+    cols = {k: np.where(dead, 0.0, getattr(rec, k)) for k in ("load_left_n", "load_right_n")}
+    det = Detector.from_yaml()
+    out = [tr.name for row in _rec_like(rec, **cols).rows() if (tr := det.update(*row))]
+    assert {"insole_left_zero", "insole_right_zero"} <= set(det.active_faults)
+    assert out == ["walk_to_sit", "sit_to_walk"]
+
+
 @pytest.mark.parametrize("kind", ["stuck", "zero"])
 def test_a_dead_insole_is_named_within_2_s_and_adds_no_transition(kind):
     rec = simulate("stand:2,walk:12,stairs_up:6,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
@@ -376,18 +481,19 @@ def test_the_first_quiet_standing_sets_the_standing_angles_and_a_stair_pause_doe
     rate = 200.0
     t = np.arange(0.0, 1.5, 1.0 / rate)
     det = Detector.from_yaml()
-    for ts in t:
-        det.update(ts, -4.0, -2.0, 350.0, 350.0)
+    sway = 350.0 + np.arange(len(t)) % 2  # a standing wearer's loads move by a newton or so
+    for ts, w in zip(t, sway):
+        det.update(ts, -4.0, -2.0, w, 350.0)
     assert det.standing_angles() == pytest.approx((-4.0, -2.0), abs=0.05)
     det = Detector.from_yaml()
-    for ts in t:
-        det.update(ts, 28.0, -2.0, 350.0, 350.0)
+    for ts, w in zip(t, sway):
+        det.update(ts, 28.0, -2.0, w, 350.0)
     left, right = det.standing_angles()
     assert 5.0 < left < 20.0 and 0.0 < right < 5.0  # moved towards the posture by learning, not set to it
     det = Detector.from_yaml()
     det.load_wearer({"standing_deg": [1.0, 2.0], "adaptation_scale": 1.0})
-    for ts in t:
-        det.update(ts, -4.0, -2.0, 350.0, 350.0)
+    for ts, w in zip(t, sway):
+        det.update(ts, -4.0, -2.0, w, 350.0)
     left, right = det.standing_angles()
     assert -4.0 < left < 1.0 and -2.0 < right < 2.0 and left > -3.5  # a known wearer keeps learning from theirs
 
@@ -687,11 +793,18 @@ def test_two_footed_hops_name_no_insole_and_keep_both_heel_strikes():
 
 
 def _subject(name: str):
-    """One subject of a held-out synthetic population, by name (``S<seed>-<index>``)."""
-    from transition_detector.sources import synthetic_population
+    """One subject of a held-out synthetic population, by name (``S<seed>-<index>``), as the population was when
+    these cases were found: without the stand-up's flexion-momentum phase, which moves every later event (the
+    same course and draws as :func:`~transition_detector.sources.synthetic_population`)."""
+    from dataclasses import replace
 
-    seed, index = name[1:].split("-")
-    return next(r for r in synthetic_population(int(index) + 1, int(seed)) if r.name == name)
+    from transition_detector.synth import population, random_course
+
+    seed, index = (int(x) for x in name[1:].split("-"))
+    subj = population(index + 1, seed)[index]
+    rng = np.random.default_rng([seed, index, 1])
+    course = random_course(rng, repeats=2)
+    return simulate(course, replace(subj, rise_momentum_s=0.0), seed=int(rng.integers(0, 2**31)), name=name)
 
 
 def _descents(rec, **overrides):

@@ -143,6 +143,15 @@ def test_synthetic_population_subject_gives_the_same_transitions(lib, i):
     assert len(trs) >= 6
 
 
+@pytest.mark.parametrize("course", ["stand:3,sit:5,stand:2,walk:4,stand:2", "sit:5,stand:2,walk:4,stand:2"])
+def test_a_stand_up_at_seat_off_is_the_same(lib, course):
+    """The feet taking the weight off the seat (against the standing load, or the seated one before any
+    standing): the same sample, value and cut."""
+    rec = synth.simulate(course, synth.Subject(name="m", rate_hz=200.0, rise_momentum_s=0.5), seed=3)
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), course)
+    assert FEATURE_IDS["foot_load"] in {t[4] for t in trs}
+
+
 def test_demo_course_gives_the_same_transitions(lib, demo):
     trs = _assert_same(_rows(demo), Detector.from_yaml(), CDetector(lib), "demo")
     assert {(t[1], t[2]) for t in trs} >= {(1, 0), (0, 1), (1, 2), (2, 1), (1, 3), (3, 1)}
@@ -167,7 +176,8 @@ def test_injected_faults_give_the_same_transitions(lib, demo, kind):
 
 def _stop_on_stairs(rec, mode: Mode, hold_s: float = 1.5) -> list:
     """The recording with the wearer stopping in double support in the middle of the first
-    stretch detected as ``mode``: both thighs move to 5 deg in 0.5 s, hold still for ``hold_s``
+    stretch detected as ``mode``: both thighs move to 5 deg in 0.5 s (a smooth ramp: a thigh cannot stop
+    dead, and readings that repeat after a thigh moved fast are held ones), hold still for ``hold_s``
     and move back; quiet standing ends the stair mode."""
     rows = _rows(rec)
     det = Detector.from_yaml()
@@ -190,7 +200,7 @@ def _stop_on_stairs(rec, mode: Mode, hold_s: float = 1.5) -> list:
     ramp, hold = int(0.5 / dt), int(hold_s / dt)
     pose = []
     for k in range(1, 2 * ramp + hold):
-        w = min(k, ramp, 2 * ramp + hold - k) / ramp  # 0 -> 1, hold, 1 -> 0
+        w = 0.5 - 0.5 * math.cos(math.pi * min(k, ramp, 2 * ramp + hold - k) / ramp)  # 0 -> 1, hold, 1 -> 0
         pose.append((t + k * dt, thl + w * (5.0 - thl), thr + w * (5.0 - thr), ll, lr))
     tail = [(r[0] + len(pose) * dt, *r[1:]) for r in rows[i + 1:]]
     return rows[: i + 1] + pose + tail
@@ -246,6 +256,15 @@ def _hostile(rec, seed: int) -> list:
             spike_left = int(rng.integers(2, 30))  # a jump that may persist: a new level
         elif u < 0.0195:
             out.append([math.nan if u < 0.01925 else math.inf, a, b, ll, lr])
+        elif u < 0.0200:
+            out.append([t, 0.0, 0.0, 0.0, 0.0])  # a lost reading filled with zeros
+        elif u < 0.0203 and out:
+            held = out[-1][1:]  # a bridge holding the last reading for 0.2-0.4 s
+            for k in range(int(rng.integers(40, 80))):
+                out.append([t + 0.005 * k, *held])
+            shift += 0.005 * k + 0.005
+            i += 1
+            continue
         out.append([t, a, b, ll, lr])
         i += 1
     t = out[-1][0]

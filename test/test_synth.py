@@ -25,7 +25,7 @@ EXPECTED = [
     "walk_to_stair_descent", "stair_descent_to_walk", "walk_to_sit", "sit_to_walk",
 ]
 HUMAN_FIELDS = ("initiation", "stopping", "landings", "turn_prob", "fast_retraction_deg", "stop_retraction_deg",
-                "contact_bias_s", "contact_jitter_s")
+                "contact_bias_s", "contact_jitter_s", "rise_momentum_s")
 
 
 def _lowpass(x, dt, tau=0.01):

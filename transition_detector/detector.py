@@ -66,11 +66,21 @@ _DEAD_TO_RISE_DEG = 2.0
 # a loaded insole that does not move while its thigh swings is stuck after this long (a loaded foot cannot swing; an
 # unloaded insole reads a constant 0 through every swing, so a zero one needs fault_window_s, longer than a swing)
 _LOADED_FAULT_S = 0.4
+# seat-off: the feet carry the wearer's standing load again.  Only for a wearer whose insoles showed the seat taking
+# weight (seated load below _SEATED_LOAD_FRAC of the standing load; feet that read the same seated as standing, a
+# contact switch or a kinematic contact, leave the thigh's rise to decide)
+_SEAT_OFF_FRAC = 0.85
+# before any standing is seen (a wearer who starts seated): the feet carry this multiple of their seated load (seated
+# feet carry 15-30 % of the body weight, so 3.5x is 50-105 %: near seat-off, above a seated shift of the feet)
+_SEAT_OFF_RATIO = 3.5
+_SEAT_BAND_LO, _SEAT_BAND_HI = 0.75, 1.25  # the seated load is learnt from loads within this band of it
+_SEATED_LOAD_FRAC = 0.6
 _STANDING_SPLIT_DEG = 10.0  # standing, the thighs are within this of each other (on a stair they are 25-35 apart)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
 _SPIKE_PERSIST_S = 0.05
+_FROZEN_S = 0.1  # all four channels repeating exactly this long after a thigh moved: readings held, not a standing
 # within a spike, a sample ends it when each thigh is back where it was heading (last accepted angle + velocity x
 # elapsed) to within one sample at max_thigh_rate_dps + _SPIKE_NOISE_DEG + _SPIKE_ACC_DPS2 x (2 velocity_tau_s x e +
 # e^2 / 2): the filtered velocity's lag and the thigh's acceleration over the elapsed e.  Measured prediction error on
@@ -82,7 +92,7 @@ _LEVEL_CONTRA_DEG = -6.0  # adaptation learns from steps whose other thigh trail
 
 #: Reasons a sample is rejected, the keys of :attr:`Detector.rejected`.
 REJECT_REASONS = ("not_finite", "not_numeric", "angle_range", "load_negative", "time_not_increasing",
-                  "time_jump", "spike")
+                  "time_jump", "spike", "zero_filled")
 
 #: Sensor faults counted in :attr:`Detector.fault_counts` (insole faults are
 #: reported per leg in :attr:`Detector.active_faults`).
@@ -334,6 +344,7 @@ class Detector:
         self._learn_ref = bool(ev.standing_reference)
         self._ref0 = ev.standing_default_deg if self._learn_ref else 0.0
         self._quiet_v = ev.standing_quiet_dps
+        self._frozen_v = 2.0 * ev.standing_quiet_dps
         self._quiet_hold = ev.standing_hold_s
         self._ends_stairs = bool(ev.standing_ends_stairs)
         self._ref_tau = ev.standing_tau_s
@@ -435,12 +446,21 @@ class Detector:
         self._left.ref = self._right.ref = self._ref0
         self._ref_new = True  # no standing seen yet: the first quiet standing sets the angles
         self._left.seat = self._right.seat = math.nan
+        self._w_stand = math.nan  # both feet's load standing quietly (learnt), N
+        self._w_seat = math.nan  # both feet's load seated still (learnt each sitting), N
         for lg in (self._left, self._right):
             lg._b = self._boundary
             lg._h = self._sit_h
         self._dt_typ = 0.0
         self._spike_since = _INF
         self._spike_t = _INF  # the last rejected spike sample
+        self._spike_l = self._spike_r = math.nan  # its angles, where a thigh that spiked then read
+        self._keep_mode = False  # the restart was an angle step: keep the mode after it
+        self._last_in = (math.nan, math.nan, math.nan, math.nan)  # the last sample's readings, and since when
+        self._same_since = -_INF
+        self._held = False
+        self._moving_in = False  # a thigh moved faster than 2 x standing_quiet_dps into the repeated reading
+        self._t_in = -_INF  # the last sample's stamp
         self._jump_t = math.nan
         self._jump_n = 0
         self._fault_t = dict.fromkeys(FAULTS, -_INF)  # last time each transient fault was seen
@@ -578,6 +598,37 @@ class Detector:
         if not ok:
             self._reject(thigh_left_deg, thigh_right_deg, ll, lr, t_s)
             return None
+        if thigh_left_deg == 0.0 and thigh_right_deg == 0.0 and ll == 0.0 and lr == 0.0:
+            # every channel exactly 0: a bridge filling a lost reading (upright thighs stand on loaded feet)
+            self.rejected["zero_filled"] += 1
+            return None
+        last = self._last_in
+        if thigh_left_deg == last[0] and thigh_right_deg == last[1] and ll == last[2] and lr == last[3]:
+            # four sensors repeating exactly for _FROZEN_S, from a reading taken while a thigh moved: a bridge
+            # holding it (a moving thigh decelerates; a still one, as in noise-free data, may repeat)
+            self._held = self._moving_in and t_s - self._same_since >= _FROZEN_S
+        else:
+            # a thigh that moved fast into this reading (its last step and its filtered velocity, so neither a
+            # smooth stop nor an encoder's quantisation step) cannot stop dead: if it repeats, it is held
+            v = self._frozen_v
+            lim = v * (t_s - self._t_in)
+            lv, rv = self._left.v, self._right.v
+            self._moving_in = ((thigh_left_deg - last[0] > lim or last[0] - thigh_left_deg > lim
+                                or thigh_right_deg - last[1] > lim or last[1] - thigh_right_deg > lim)
+                               and (lv > v or -lv > v or rv > v or -rv > v))
+            self._last_in = (thigh_left_deg, thigh_right_deg, ll, lr)
+            self._same_since = t_s
+            if self._held and fine:  # the readings come back after a hold: a dropout; what the legs did is lost
+                self._held = False
+                self.samples += 1
+                self.gaps += 1
+                self._fault("dropout", t_s)
+                self._restart(t_s, thigh_left_deg, thigh_right_deg, ll if ll > 0.0 else 0.0, lr if lr > 0.0 else 0.0)
+                self._keep_mode = True
+                self._t_in = t_s
+                return None
+            self._held = False
+        self._t_in = t_s
         if not fine:
             if not self._time_fault(t_s):
                 return None
@@ -604,6 +655,15 @@ class Detector:
                    + _SPIKE_ACC_DPS2 * dt * (self._spike_lag + 0.5 * dt))
             dl = thigh_left_deg - left.raw - left.v * dt
             dr = thigh_right_deg - right.raw - right.v * dt
+            # a thigh still on its spike's plateau (no jump back from it) is still spiking, however close to
+            # where the thigh was heading the plateau has come
+            step = self._max_rate * (t_s - self._spike_t)
+            pl = thigh_left_deg - self._spike_l
+            pr = thigh_right_deg - self._spike_r
+            if -step <= pl <= step:
+                dl = _INF
+            if -step <= pr <= step:
+                dr = _INF
         if dl > lim or -dl > lim or dr > lim or -dr > lim:
             return self._spike(t_s, thigh_left_deg, thigh_right_deg, ll, lr, dl > lim or -dl > lim,
                                dr > lim or -dr > lim)
@@ -613,6 +673,9 @@ class Detector:
         inv_dt = 1.0 / dt
         evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
         evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
+        if self._held:  # held readings: the filters settle, but a "peak" where the thigh froze is no gait event,
+            evl = evr = 0  # nor is the stillness a standing
+            self._quiet_since = _INF
         return self._machine(t_s, dt, evl, evr, ll, lr, ended)
 
     def _machine(self, t_s: float, dt: float, evl: int, evr: int, ll: float, lr: float,
@@ -645,20 +708,28 @@ class Detector:
         lc = left.contact or left.dead  # a dead insole is read as "may be loaded" (gates use the other foot)
         rc = right.contact or right.dead
         if lc and rc:
-            if self._quiet(t_s, dt, left, right) and self._mode in _STAIRS and self._ends_stairs \
-                    and not self._stale:
+            if self._quiet(t_s, dt, left, right, ll + lr) and self._mode in _STAIRS and self._ends_stairs \
+                    and not self._stale and not self._held:
                 return self._standing_walk(t_s)
         else:
             self._quiet_since = _INF
-        if left.tf > self._seated_above and right.tf > self._seated_above:
-            self._learn_seat(t_s, dt, left, right)
+        if left.tf > left._b + left._h and right.tf > right._b + right._h:  # seated (the wearer's adapted boundary)
+            self._learn_seat(t_s, dt, left, right, ll + lr)
         else:
             self._seat_since = _INF
         if self._stale:
             if t_s < self._fresh_from:
                 return None
             self._stale = False
-            tr = self._from_posture(t_s)
+            if self._keep_mode:
+                self._keep_mode = False
+                self.mode_reason = f"{self._mode.label} kept after an angle step"
+            else:
+                tr = self._from_posture(t_s)
+                if tr is not None:
+                    return tr
+        if self._mode is Mode.SIT and left.seat == left.seat and not (left.dead or right.dead):
+            tr = self._seat_off(t_s, ll + lr)
             if tr is not None:
                 return tr
         if self._pend is not None:
@@ -773,17 +844,18 @@ class Detector:
                 and leg.v * other.v > 0.0):  # both thighs move the same way (a stair step moves them apart)
             return ev
         if cross and (leg.contact or leg.dead) and (other.contact or other.dead) and \
-                t_s - max(-_INF if leg.dead else leg.t_change, -_INF if other.dead else other.t_change) >= self._sit_ds \
-                and not (leg.dead and other.dead):
+                t_s - max(-_INF if leg.dead else leg.t_change, -_INF if other.dead else other.t_change) >= self._sit_ds:
+            # (both insoles dead: the thighs alone, together, the same way and slowly; refusing it read the sit-down
+            # as a swing's flexion peak, W->SA at ICF-1 70 deg)
             return ev | _CROSS
         if rise and (leg.contact or other.contact or leg.dead or other.dead):
             return ev | _CROSS
         return ev
 
-    def _quiet(self, t_s: float, dt: float, left: _Leg, right: _Leg) -> bool:
+    def _quiet(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> bool:
         """Quiet standing (both feet loaded, both thighs still and clearly below the
         sit boundary, not in sit) for ``standing_hold_s``?  Learns the standing
-        angles meanwhile."""
+        angles meanwhile, and the feet's total ``load`` (the seat-off reference)."""
         q = self._quiet_v
         if (-q < left.v < q and -q < right.v < q and left.tf < left._b - left._h and right.tf < right._b - right._h
                 and self._mode is not Mode.SIT):
@@ -798,28 +870,52 @@ class Detector:
                     k = dt / (self._ref_tau + dt)
                     left.ref += k * (left.tf - left.ref)
                     right.ref += k * (right.tf - right.ref)
+                if not (left.dead or right.dead):
+                    w = self._w_stand
+                    self._w_stand = load if w != w else w + dt / (self._ref_tau + dt) * (load - w)
                 return True
         else:
             self._quiet_since = _INF
         return False
 
-    def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg) -> None:
+    def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> None:
         """Seated posture (both thighs past the boundary, both still): learn
-        each thigh's seated angle, the reference of the stand-up event."""
+        each thigh's seated angle, the reference of the stand-up event, and the feet's total ``load``."""
         q = self._quiet_v
         if -q < left.v < q and -q < right.v < q:
             if self._seat_since == _INF:
                 self._seat_since = t_s
             elif t_s - self._seat_since >= 0.5 * self._quiet_hold:
+                alive = not (left.dead or right.dead)
                 if left.seat != left.seat:  # first estimate of this sitting
                     left.seat = left.tf
                     right.seat = right.tf
+                    self._w_seat = load if alive else math.nan
                 else:
                     k = dt / (self._seat_tau + dt)
                     left.seat += k * (left.tf - left.seat)
                     right.seat += k * (right.tf - right.seat)
+                    w = self._w_seat
+                    if alive and (w != w or _SEAT_BAND_LO * w <= load <= _SEAT_BAND_HI * w):
+                        # a steady seat only: the feet loading for a stand-up (thighs still on the seat) is not it
+                        self._w_seat = load if w != w else w + k * (load - w)
         else:
             self._seat_since = _INF
+
+    def _seat_off(self, t_s: float, load: float) -> Transition | None:
+        """Seated (this sitting's angles learnt): the feet take the body's weight off the seat.  Against the
+        standing load once the wearer has stood (``_SEAT_OFF_FRAC`` of it), else against the seated load
+        (``_SEAT_OFF_RATIO`` times it); only when the seat took weight (``_SEATED_LOAD_FRAC``), so feet that read
+        the same seated as standing leave the stand-up to the thigh's rise."""
+        ws, wt = self._w_seat, self._w_stand
+        if wt == wt:
+            if ws < _SEATED_LOAD_FRAC * wt and load >= _SEAT_OFF_FRAC * wt:
+                return self._fire(t_s, Mode.WALK, "both", "foot_load", load / wt, _SEAT_OFF_FRAC,
+                                  "seat-off (the feet carry the standing load)")
+        elif ws > 0.0 and load >= _SEAT_OFF_RATIO * ws:
+            return self._fire(t_s, Mode.WALK, "both", "foot_load", load / ws, _SEAT_OFF_RATIO,
+                              "seat-off (the feet carry 3.5x the seated load; no standing seen yet)")
+        return None
 
     def _from_posture(self, t_s: float) -> Transition | None:
         """At start and after a gap: sit when seated, walk when upright."""
@@ -990,11 +1086,21 @@ class Detector:
         """'stuck' / 'zero' when this insole's load has not moved since a heel strike of the other foot
         showed it dead (:meth:`_airborne_other`), or for ``fault_window_s`` (``_LOADED_FAULT_S`` at a loaded value)
         while its thigh swung (flexed by ``fault_thigh_range_deg`` from its lowest angle) and the other insole's
-        load moved (or that insole is dead itself: a second insole failing is named too)."""
+        load moved (or that insole is dead itself: a second insole failing is named too); a loaded one not while
+        both thighs move together (feet that read a constant load through a sit-down are not stuck)."""
         other = self._right if leg is self._left else self._left
-        win = self._fault_win if leg.anchor < leg._on else min(self._fault_win, _LOADED_FAULT_S)
-        if leg.t_anchor <= leg.t_flag or (self._t - leg.t_anchor >= win and leg.thmax >= self._fault_range
-                                          and (other.t_anchor > leg.t_anchor or other.dead)):
+        if leg.t_anchor <= leg.t_flag:
+            return "zero" if leg.anchor < leg._off else "stuck"
+        if leg.anchor < leg._on:
+            win = self._fault_win
+        else:  # loaded: not named while both thighs move together the same way (a sit-down or a stand-up, feet
+            # loaded: a contact switch reads them constant); once named it stays dead until its load moves
+            d = leg.tf - other.tf
+            if not leg.dead and -_STANDING_SPLIT_DEG <= d <= _STANDING_SPLIT_DEG and leg.v * other.v > 0.0:
+                return ""
+            win = self._fault_win if self._fault_win < _LOADED_FAULT_S else _LOADED_FAULT_S
+        if self._t - leg.t_anchor >= win and leg.thmax >= self._fault_range \
+                and (other.t_anchor > leg.t_anchor or other.dead):
             return "zero" if leg.anchor < leg._off else "stuck"
         return ""
 
@@ -1010,6 +1116,7 @@ class Detector:
             self.samples += 1
             self.gaps += 1
             self._restart(t_s, thl, thr, ll, lr)
+            self._keep_mode = True  # an encoder stepping is no posture: the wearer's mode is not re-inferred
             return None
         self.rejected["spike"] += 1
         if bad_l:
@@ -1019,6 +1126,8 @@ class Detector:
         if self._spike_since == _INF:
             self._spike_since = t_s
         self._spike_t = t_s
+        self._spike_l = thl if bad_l else math.nan  # NaN: that thigh is judged by its heading alone
+        self._spike_r = thr if bad_r else math.nan
         return None
 
     def _time_fault(self, t_s: float) -> bool:
@@ -1053,6 +1162,7 @@ class Detector:
         self._stale = True
         self._pend = None
         self._fresh_from = t_s + self._resync
+        self._keep_mode = False
         self._spike_since = _INF
         self._quiet_since = _INF
         self._seat_since = _INF

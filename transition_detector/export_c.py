@@ -49,7 +49,7 @@ __all__ = ["export_c", "generate", "compile_shared", "load_library", "CDetector"
 
 #: ``td_transition.feature`` values.
 FEATURE_IDS = {"icf1": 0, "icf2": 1, "icf3": 2, "contra_hs": 3, "hs_angle": 4, "posture": 5, "standing_s": 6,
-               "to_angle": 7}
+               "to_angle": 7, "foot_load": 8}
 #: ``td_transition.leg`` values.
 LEG_IDS = {"left": 0, "right": 1, "both": 2}
 #: The flags the bit-for-bit claim holds for (no fast-math, no FMA contraction).
@@ -145,6 +145,7 @@ def _params(ev) -> str:
     consts = [
         ("TAU", ev.velocity_tau_s), ("MAX_GAP", ev.max_gap_s), ("RESYNC", ev.resync_s),
         ("NEG_TOL", -ev.load_negative_tolerance_n), ("REF0", ref0), ("QUIET_V", ev.standing_quiet_dps),
+        ("FROZEN_V", 2.0 * ev.standing_quiet_dps),
         ("QUIET_HOLD", ev.standing_hold_s), ("REF_TAU", ev.standing_tau_s), ("SEAT_TAU", ev.seated_tau_s),
         ("BOUNDARY", ev.sit_boundary_deg), ("SEATED_ABOVE", ev.sit_boundary_deg + ev.sit_hysteresis_deg),
         ("SIT_H", ev.sit_hysteresis_deg), ("SIT_DS", ev.sit_min_double_support_s), ("SPLIT", ev.sit_max_split_deg),
@@ -332,8 +333,8 @@ class CDetector:
         return bool(self.lib.td_stale(self.state))
 
     def counters(self) -> list[int]:
-        """samples, gaps, transitions, decisions, then the 7 rejects and the 4 fault counts."""
-        out = (self._C.c_longlong * 15)()
+        """samples, gaps, transitions, decisions, then the 8 rejects and the 4 fault counts."""
+        out = (self._C.c_longlong * 16)()
         self.lib.td_counters(self.state, out)
         return list(out)
 
@@ -463,10 +464,11 @@ enum { TD_SIT = 0, TD_WALK = 1, TD_STAIR_ASCENT = 2, TD_STAIR_DESCENT = 3 };
 enum { TD_LEFT = 0, TD_RIGHT = 1, TD_BOTH = 2 };
 /* td_transition.feature */
 enum { TD_F_ICF1 = 0, TD_F_ICF2 = 1, TD_F_ICF3 = 2, TD_F_CONTRA_HS = 3, TD_F_HS_ANGLE = 4,
-       TD_F_POSTURE = 5, TD_F_STANDING_S = 6, TD_F_TO_ANGLE = 7 };
+       TD_F_POSTURE = 5, TD_F_STANDING_S = 6, TD_F_TO_ANGLE = 7, TD_F_FOOT_LOAD = 8 };
 /* reasons a sample is rejected (Detector.rejected), indices of td_state.rejected */
 enum { TD_R_NOT_FINITE = 0, TD_R_NOT_NUMERIC = 1, TD_R_ANGLE_RANGE = 2, TD_R_LOAD_NEGATIVE = 3,
-       TD_R_TIME_NOT_INCREASING = 4, TD_R_TIME_JUMP = 5, TD_R_SPIKE = 6, TD_N_REJECT = 7 };
+       TD_R_TIME_NOT_INCREASING = 4, TD_R_TIME_JUMP = 5, TD_R_SPIKE = 6, TD_R_ZERO_FILLED = 7,
+       TD_N_REJECT = 8 };
 /* transient faults (Detector.fault_counts), indices of td_state.fault_counts / fault_t */
 enum { TD_FAULT_ENCODER_LEFT_SPIKE = 0, TD_FAULT_ENCODER_RIGHT_SPIKE = 1, TD_FAULT_DROPOUT = 2,
        TD_FAULT_CLOCK_JUMP = 3, TD_N_FAULTS = 4 };
@@ -491,7 +493,12 @@ typedef struct {
 typedef struct {
     td_leg left, right;
     int mode, initial_mode, stale, started, jump_n, ref_new; /* ref_new: no quiet standing seen yet */
-    double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, spike_t, jump_t, scale;
+    double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, spike_t, spike_l, spike_r, jump_t, scale;
+    int keep_mode; /* the restart was an angle step: keep the mode after it */
+    double last_in[4], same_since; /* the last sample's readings, and since when they repeat */
+    int held, moving_in; /* repeated for TD_FROZEN_S after a thigh moved into them: held by a bridge */
+    double t_in; /* the last sample's stamp */
+    double w_stand, w_seat; /* both feet's load standing quietly / seated still (learnt), N */
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
     int n_strides;
@@ -519,8 +526,8 @@ int td_stale(const td_state *s);
 /* Force the mode (a supervisor's override); history is kept. */
 void td_set_mode(td_state *s, int mode);
 size_t td_state_size(void);
-/* samples, gaps, transitions, decisions, rejected[7], fault_counts[4] */
-void td_counters(const td_state *s, long long out[15]);
+/* samples, gaps, transitions, decisions, rejected[8], fault_counts[4] */
+void td_counters(const td_state *s, long long out[16]);
 /* standing left/right, seated left/right (NaN until seated still), adaptation scale */
 void td_learnt(const td_state *s, double out[5]);
 /* Feed n samples; mode_out/stale_out (n each) and tr_index/tr_out (max_tr each) may be NULL.
@@ -551,7 +558,13 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_TO 16  /* internal: toe-off */
 #define TD_ADAPT_KEEP 256
 #define TD_SPIKE_PERSIST_S 0.05
+#define TD_FROZEN_S 0.1
 #define TD_SPIKE_ACC_DPS2 1.0e4
+#define TD_SEAT_OFF_FRAC 0.85
+#define TD_SEAT_OFF_RATIO 3.5
+#define TD_SEATED_LOAD_FRAC 0.6
+#define TD_SEAT_BAND_LO 0.75
+#define TD_SEAT_BAND_HI 1.25
 #define TD_SPIKE_NOISE_DEG 2.0
 #define TD_LEVEL_CONTRA_DEG (-6.0)
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
@@ -842,7 +855,7 @@ static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
     if (cross && (g->contact || g->dead) && (o->contact || o->dead)) {
         a = g->dead ? -INFINITY : g->t_change;
         b = o->dead ? -INFINITY : o->t_change;
-        if (t - (b > a ? b : a) >= P_SIT_DS && !(g->dead && o->dead)) /* Python max(a, b) */
+        if (t - (b > a ? b : a) >= P_SIT_DS) /* Python max(a, b) */
             return ev | TD_CROSS;
     }
     if (rise && (g->contact || o->contact || g->dead || o->dead))
@@ -850,9 +863,9 @@ static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
     return ev;
 }
 
-static int td_quiet(td_state *s, double t, double dt) {
+static int td_quiet(td_state *s, double t, double dt, double load) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V, k;
+    double q = P_QUIET_V, k, w;
     if (-q < L->v && L->v < q && -q < R->v && R->v < q && L->tf < L->b - L->h && R->tf < R->b - R->h &&
         s->mode != TD_SIT) {
         if (s->quiet_since == INFINITY) {
@@ -868,6 +881,10 @@ static int td_quiet(td_state *s, double t, double dt) {
                 L->ref += k * (L->tf - L->ref);
                 R->ref += k * (R->tf - R->ref);
             }
+            if (!(L->dead || R->dead)) {
+                w = s->w_stand;
+                s->w_stand = w != w ? load : w + dt / (P_REF_TAU + dt) * (load - w);
+            }
             return 1;
         }
     } else {
@@ -876,25 +893,43 @@ static int td_quiet(td_state *s, double t, double dt) {
     return 0;
 }
 
-static void td_learn_seat(td_state *s, double t, double dt) {
+static void td_learn_seat(td_state *s, double t, double dt, double load) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V, k;
+    double q = P_QUIET_V, k, w;
+    int alive;
     if (-q < L->v && L->v < q && -q < R->v && R->v < q) {
         if (s->seat_since == INFINITY) {
             s->seat_since = t;
         } else if (t - s->seat_since >= 0.5 * P_QUIET_HOLD) {
+            alive = !(L->dead || R->dead);
             if (L->seat != L->seat) {
                 L->seat = L->tf;
                 R->seat = R->tf;
+                s->w_seat = alive ? load : NAN;
             } else {
                 k = dt / (P_SEAT_TAU + dt);
                 L->seat += k * (L->tf - L->seat);
                 R->seat += k * (R->tf - R->seat);
+                w = s->w_seat;
+                if (alive && (w != w || (TD_SEAT_BAND_LO * w <= load && load <= TD_SEAT_BAND_HI * w)))
+                    s->w_seat = w != w ? load : w + k * (load - w);
             }
         }
     } else {
         s->seat_since = INFINITY;
     }
+}
+
+/* seated: the feet take the body's weight off the seat (detector.py _seat_off) */
+static int td_seat_off(td_state *s, double t, double load, td_transition *out) {
+    double ws = s->w_seat, wt = s->w_stand;
+    if (wt == wt) {
+        if (ws < TD_SEATED_LOAD_FRAC * wt && load >= TD_SEAT_OFF_FRAC * wt)
+            return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_FOOT_LOAD, load / wt, TD_SEAT_OFF_FRAC, out);
+    } else if (ws > 0.0 && load >= TD_SEAT_OFF_RATIO * ws) {
+        return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_FOOT_LOAD, load / ws, TD_SEAT_OFF_RATIO, out);
+    }
+    return 0;
 }
 
 static int td_from_posture(td_state *s, double t, td_transition *out) {
@@ -975,9 +1010,17 @@ static void td_adapt(td_state *s, int evl, int evr) {
 }
 
 static int td_insole_fault(const td_state *s, const td_leg *g, const td_leg *o) {
+    double win, d;
     if (g->t_anchor <= g->t_flag)
         return 1;
-    double win = g->anchor < P_ON ? P_FAULT_WIN : fmin(P_FAULT_WIN, TD_LOADED_FAULT_S);
+    if (g->anchor < P_ON) {
+        win = P_FAULT_WIN;
+    } else { /* loaded: not while both thighs move together the same way (a sit-down, feet loaded) */
+        d = g->tf - o->tf; /* once named it stays dead until its load moves */
+        if (!g->dead && -TD_STANDING_SPLIT_DEG <= d && d <= TD_STANDING_SPLIT_DEG && g->v * o->v > 0.0)
+            return 0;
+        win = P_FAULT_WIN < TD_LOADED_FAULT_S ? P_FAULT_WIN : TD_LOADED_FAULT_S;
+    }
     return s->t - g->t_anchor >= win && g->thmax >= P_FAULT_RANGE && (o->t_anchor > g->t_anchor || o->dead);
 }
 
@@ -991,6 +1034,7 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     s->stale = 1;
     s->pend_leg = -1;
     s->fresh_from = t + P_RESYNC;
+    s->keep_mode = 0;
     s->spike_since = INFINITY;
     s->quiet_since = INFINITY;
     s->seat_since = INFINITY;
@@ -1005,6 +1049,7 @@ static void td_spike(td_state *s, double t, double thl, double thr, double ll, d
         s->samples++;
         s->gaps++;
         td_restart(s, t, thl, thr, ll, lr);
+        s->keep_mode = 1; /* an encoder stepping is no posture */
         return;
     }
     s->rejected[TD_R_SPIKE]++;
@@ -1015,6 +1060,8 @@ static void td_spike(td_state *s, double t, double thl, double thr, double ll, d
     if (s->spike_since == INFINITY)
         s->spike_since = t;
     s->spike_t = t;
+    s->spike_l = bad_l ? thl : NAN;
+    s->spike_r = bad_r ? thr : NAN;
 }
 
 static int td_time_fault(td_state *s, double t) {
@@ -1072,11 +1119,20 @@ void td_reset(td_state *s) {
     s->left.ref = s->right.ref = P_REF0;
     s->ref_new = 1;
     s->left.seat = s->right.seat = NAN;
+    s->w_stand = NAN;
+    s->w_seat = NAN;
     s->left.b = s->right.b = P_BOUNDARY;
     s->left.h = s->right.h = P_SIT_H;
     s->dt_typ = 0.0;
     s->spike_since = INFINITY;
     s->spike_t = INFINITY;
+    s->spike_l = s->spike_r = NAN;
+    s->keep_mode = 0;
+    s->last_in[0] = s->last_in[1] = s->last_in[2] = s->last_in[3] = NAN;
+    s->same_since = -INFINITY;
+    s->held = 0;
+    s->moving_in = 0;
+    s->t_in = -INFINITY;
     s->jump_t = NAN;
     s->jump_n = 0;
     for (i = 0; i < TD_N_FAULTS; i++)
@@ -1112,7 +1168,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
     int ok, fine, evl, evr, lc, rc, bad_l, bad_r, ended;
-    double dt, lim, typ, a, inv_dt, dl, dr;
+    double dt, lim, typ, a, inv_dt, dl, dr, step, pl, pr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && P_NEG_TOL <= ll &&
@@ -1123,6 +1179,36 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         td_reject(s, thl, thr, ll, lr);
         return 0;
     }
+    if (thl == 0.0 && thr == 0.0 && ll == 0.0 && lr == 0.0) { /* every channel 0: a filled lost reading */
+        s->rejected[TD_R_ZERO_FILLED]++;
+        return 0;
+    }
+    if (thl == s->last_in[0] && thr == s->last_in[1] && ll == s->last_in[2] && lr == s->last_in[3]) {
+        /* four sensors repeating exactly after a thigh moved into the reading: held readings */
+        s->held = s->moving_in && t - s->same_since >= TD_FROZEN_S;
+    } else {
+        lim = P_FROZEN_V * (t - s->t_in);
+        s->moving_in = (thl - s->last_in[0] > lim || s->last_in[0] - thl > lim || thr - s->last_in[1] > lim ||
+                        s->last_in[1] - thr > lim) &&
+                       (L->v > P_FROZEN_V || -L->v > P_FROZEN_V || R->v > P_FROZEN_V || -R->v > P_FROZEN_V);
+        s->last_in[0] = thl;
+        s->last_in[1] = thr;
+        s->last_in[2] = ll;
+        s->last_in[3] = lr;
+        s->same_since = t;
+        if (s->held && fine) { /* the readings come back after a hold: a dropout */
+            s->held = 0;
+            s->samples++;
+            s->gaps++;
+            td_fault(s, TD_FAULT_DROPOUT, t);
+            td_restart(s, t, thl, thr, ll > 0.0 ? ll : 0.0, lr > 0.0 ? lr : 0.0);
+            s->keep_mode = 1;
+            s->t_in = t;
+            return 0;
+        }
+        s->held = 0;
+    }
+    s->t_in = t;
     if (!fine) {
         if (!td_time_fault(s, t))
             return 0;
@@ -1151,6 +1237,13 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
               TD_SPIKE_ACC_DPS2 * dt * (2.0 * P_TAU + 0.5 * dt);
         dl = thl - L->raw - L->v * dt;
         dr = thr - R->raw - R->v * dt;
+        step = P_MAX_RATE * (t - s->spike_t); /* a thigh still on its spike's plateau is still spiking */
+        pl = thl - s->spike_l;
+        pr = thr - s->spike_r;
+        if (-step <= pl && pl <= step)
+            dl = INFINITY;
+        if (-step <= pr && pr <= step)
+            dr = INFINITY;
     }
     bad_l = dl > lim || -dl > lim;
     bad_r = dr > lim || -dr > lim;
@@ -1177,6 +1270,10 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     inv_dt = 1.0 / dt;
     evl = leg_step(L, t, thl, ll, a, inv_dt);
     evr = leg_step(R, t, thr, lr, a, inv_dt);
+    if (s->held) { /* held readings: no gait event, no standing */
+        evl = evr = 0;
+        s->quiet_since = INFINITY;
+    }
     if (L->dead) {
         if (!td_insole_fault(s, L, R))
             leg_revive(L, t, ll);
@@ -1192,23 +1289,27 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     lc = L->contact || L->dead;
     rc = R->contact || R->dead;
     if (lc && rc) {
-        if (td_quiet(s, t, dt) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
-            !s->stale)
+        if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
+            !s->stale && !s->held)
             return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out);
     } else {
         s->quiet_since = INFINITY;
     }
-    if (L->tf > P_SEATED_ABOVE && R->tf > P_SEATED_ABOVE)
-        td_learn_seat(s, t, dt);
+    if (L->tf > L->b + L->h && R->tf > R->b + R->h) /* seated (the wearer's adapted boundary) */
+        td_learn_seat(s, t, dt, ll + lr);
     else
         s->seat_since = INFINITY;
     if (s->stale) {
         if (t < s->fresh_from)
             return 0;
         s->stale = 0;
-        if (td_from_posture(s, t, out))
+        if (s->keep_mode)
+            s->keep_mode = 0;
+        else if (td_from_posture(s, t, out))
             return 1;
     }
+    if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll + lr, out))
+        return 1;
     if (s->pend_leg >= 0 && td_confirm_descent(s, t, evl, evr, out))
         return 1;
     if (!(evl || evr))
@@ -1258,7 +1359,7 @@ void td_set_mode(td_state *s, int mode) {
 
 size_t td_state_size(void) { return sizeof(td_state); }
 
-void td_counters(const td_state *s, long long out[15]) {
+void td_counters(const td_state *s, long long out[16]) {
     int i;
     out[0] = s->samples;
     out[1] = s->gaps;

@@ -104,6 +104,7 @@ kinematic toe-off and heel-strike times, and the load edges as rendered).
 from __future__ import annotations
 
 import math
+import zlib
 from dataclasses import dataclass, replace
 from typing import Sequence
 
@@ -162,6 +163,7 @@ class Subject:
     stop_retraction_deg: float = 9.0  # stopping: mean peak-to-contact drop of the closing swing
     contact_bias_s: float = 0.0  # insole timing: every load edge this much late (+) or early (-)
     contact_jitter_s: float = 0.0  # insole timing: sd of each edge's own error
+    rise_momentum_s: float = 0.0  # stand-up: the trunk's flexion-momentum phase, thighs still on the seat, feet loading
 
     @property
     def body_weight_n(self) -> float:
@@ -171,7 +173,8 @@ class Subject:
     def human(self) -> bool:
         """True when any of the human behaviours is on."""
         return bool(self.initiation or self.stopping or self.landings or self.turn_prob > 0
-                    or self.fast_retraction_deg > 0 or self.contact_bias_s != 0 or self.contact_jitter_s > 0)
+                    or self.fast_retraction_deg > 0 or self.contact_bias_s != 0 or self.contact_jitter_s > 0
+                    or self.rise_momentum_s > 0)
 
 
 def _rom_range(rom_range: Sequence[float]) -> tuple[float, float]:
@@ -231,6 +234,10 @@ def sample_subject(rng: np.random.Generator, name: str, rate_hz: float | None = 
         # insole timing: bias N(0, 30 ms) within +-80 ms, jitter 10-30 ms per edge (Catalfamo et al. 2008)
         contact_bias_s=tn(0.0, 0.03, -0.08, 0.08),
         contact_jitter_s=float(rng.uniform(0.01, 0.03)),
+        # sit-to-stand: 0.35-0.6 s of trunk flexion with the thighs on the seat before seat-off, the feet taking
+        # the weight meanwhile (Schenkman et al. 1990; Hughes et al. 1996); the label is its onset
+        # (from its own stream, so adding it left every other draw of the population as it was)
+        rise_momentum_s=float(np.random.default_rng(zlib.crc32(name.encode())).uniform(0.35, 0.6)),
     )
 
 
@@ -572,12 +579,15 @@ class _Builder:
         t2 = t1 + dur
         d2 = float(rng.uniform(1.0, 2.0))
         self.label(t2, Mode.WALK)
+        p = s.rise_momentum_s  # the trunk flexes first: the thighs stay on the seat while the feet take the weight
         for leg in (0, 1):
             lag = 0.0 if leg == 0 else float(rng.uniform(-0.06, 0.06))
+            if p > 0.0:
+                self.kp[leg].append((t2 + p, seat[leg]))
             for ui, m in zip(u[1:], _min_jerk(u[1:])):
-                self.kp[leg].append((t2 + max(ui * d2 + lag, 0.01), seat[leg] + (self.stand - seat[leg]) * m))
-        self.seat += [(t2, share), (t2 + 0.45 * d2, 0.0)]
-        self.t = t2 + d2 + 0.1
+                self.kp[leg].append((t2 + p + max(ui * d2 + lag, 0.01), seat[leg] + (self.stand - seat[leg]) * m))
+        self.seat += [(t2, share), (t2 + p, 0.0)] if p > 0.0 else [(t2, share), (t2 + 0.45 * d2, 0.0)]
+        self.t = t2 + p + d2 + 0.1
 
     def _contact(self, leg: int, to: float, hs: float, mode: Mode, kind: str) -> None:
         self.log.append({"leg": ("left", "right")[leg], "kind": kind, "mode": mode.label, "t_to_s": to, "t_hs_s": hs,
