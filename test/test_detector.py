@@ -383,6 +383,20 @@ def test_a_stand_up_fires_at_seat_off_before_the_thighs_move(course, how):
     assert det.mode_reason.startswith("seat-off") and how in det.mode_reason
 
 
+def test_an_insole_stuck_high_under_a_seated_wearer_is_no_stand_up():
+    """Seat-off needs each foot to take its share: one insole stuck at the body weight (or 2000 N) while the
+    wearer sits made both loads' sum pass the standing load at once, a false S->W 2 s before the stand-up."""
+    rec = simulate("stand:3,sit:6,stand:2,walk:4,stand:2", Subject(name="m", rate_hz=200.0, rise_momentum_s=0.5),
+                   seed=3)
+    (sit,) = [c.t_s for c in rec.changes() if c.target is Mode.SIT]
+    (label,) = [c.t_s for c in rec.changes() if c.source is Mode.SIT]
+    for value in (Subject().body_weight_n, 2000.0):
+        load = np.where(rec.t_s >= sit + 3.0, value, rec.load_right_n)
+        trs = [tr for tr in replay(_rec_like(rec, load_right_n=load), Detector.from_yaml()).transitions
+               if tr.name == "sit_to_walk"]
+        assert len(trs) == 1 and 0.0 < trs[0].t_s - label < 1.5, (value, trs)
+
+
 def test_feet_that_read_the_same_seated_as_standing_leave_the_stand_up_to_the_thigh():
     """A contact switch (or a kinematic contact) reads a seated foot as loaded as a standing one: the seat took
     no weight that the feet could take back, so the stand-up is the thigh's rise, as before."""

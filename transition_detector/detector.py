@@ -73,6 +73,7 @@ _SEAT_OFF_FRAC = 0.85
 # before any standing is seen (a wearer who starts seated): the feet carry this multiple of their seated load (seated
 # feet carry 15-30 % of the body weight, so 3.5x is 50-105 %: near seat-off, above a seated shift of the feet)
 _SEAT_OFF_RATIO = 3.5
+_SEAT_OFF_EACH = 0.3  # ... each foot this share of it at least (an insole stuck high under a seated wearer is not it)
 _SEAT_BAND_LO, _SEAT_BAND_HI = 0.75, 1.25  # the seated load is learnt from loads within this band of it
 _SEATED_LOAD_FRAC = 0.6
 _STANDING_SPLIT_DEG = 10.0  # standing, the thighs are within this of each other (on a stair they are 25-35 apart)
@@ -80,7 +81,8 @@ _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
 _SPIKE_PERSIST_S = 0.05
-_FROZEN_S = 0.1  # all four channels repeating exactly this long after a thigh moved: readings held, not a standing
+_FROZEN_S = 0.1  # all four channels repeating exactly this long after they moved: readings held, not a standing
+_HELD_LOAD_N = 5.0  # a load that changed by this much in one sample was not standing still (an insole's count: ~1 N)
 # within a spike, a sample ends it when each thigh is back where it was heading (last accepted angle + velocity x
 # elapsed) to within one sample at max_thigh_rate_dps + _SPIKE_NOISE_DEG + _SPIKE_ACC_DPS2 x (2 velocity_tau_s x e +
 # e^2 / 2): the filtered velocity's lag and the thigh's acceleration over the elapsed e.  Measured prediction error on
@@ -344,7 +346,7 @@ class Detector:
         self._learn_ref = bool(ev.standing_reference)
         self._ref0 = ev.standing_default_deg if self._learn_ref else 0.0
         self._quiet_v = ev.standing_quiet_dps
-        self._frozen_v = 2.0 * ev.standing_quiet_dps
+        self._frozen_v = ev.standing_quiet_dps
         self._quiet_hold = ev.standing_hold_s
         self._ends_stairs = bool(ev.standing_ends_stairs)
         self._ref_tau = ev.standing_tau_s
@@ -459,7 +461,7 @@ class Detector:
         self._last_in = (math.nan, math.nan, math.nan, math.nan)  # the last sample's readings, and since when
         self._same_since = -_INF
         self._held = False
-        self._moving_in = False  # a thigh moved faster than 2 x standing_quiet_dps into the repeated reading
+        self._moving_in = False  # a thigh or a load moved into the repeated reading
         self._t_in = -_INF  # the last sample's stamp
         self._jump_t = math.nan
         self._jump_n = 0
@@ -608,14 +610,18 @@ class Detector:
             # holding it (a moving thigh decelerates; a still one, as in noise-free data, may repeat)
             self._held = self._moving_in and t_s - self._same_since >= _FROZEN_S
         else:
-            # a thigh that moved fast into this reading (its last step and its filtered velocity, so neither a
-            # smooth stop nor an encoder's quantisation step) cannot stop dead: if it repeats, it is held
+            # a thigh that moved into this reading (its last step and its filtered velocity above
+            # standing_quiet_dps, so neither a smooth stop nor an encoder's quantisation step), or a load that
+            # changed by more than _HELD_LOAD_N, cannot stop dead: if the reading repeats, it is held
             v = self._frozen_v
             lim = v * (t_s - self._t_in)
             lv, rv = self._left.v, self._right.v
-            self._moving_in = ((thigh_left_deg - last[0] > lim or last[0] - thigh_left_deg > lim
-                                or thigh_right_deg - last[1] > lim or last[1] - thigh_right_deg > lim)
-                               and (lv > v or -lv > v or rv > v or -rv > v))
+            dll, dlr = ll - last[2], lr - last[3]
+            self._moving_in = (((thigh_left_deg - last[0] > lim or last[0] - thigh_left_deg > lim
+                                 or thigh_right_deg - last[1] > lim or last[1] - thigh_right_deg > lim)
+                                and (lv > v or -lv > v or rv > v or -rv > v))
+                               or dll > _HELD_LOAD_N or -dll > _HELD_LOAD_N or dlr > _HELD_LOAD_N
+                               or -dlr > _HELD_LOAD_N)
             self._last_in = (thigh_left_deg, thigh_right_deg, ll, lr)
             self._same_since = t_s
             if self._held and fine:  # the readings come back after a hold: a dropout; what the legs did is lost
@@ -729,7 +735,7 @@ class Detector:
                 if tr is not None:
                     return tr
         if self._mode is Mode.SIT and left.seat == left.seat and not (left.dead or right.dead):
-            tr = self._seat_off(t_s, ll + lr)
+            tr = self._seat_off(t_s, ll, lr)
             if tr is not None:
                 return tr
         if self._pend is not None:
@@ -902,19 +908,25 @@ class Detector:
         else:
             self._seat_since = _INF
 
-    def _seat_off(self, t_s: float, load: float) -> Transition | None:
+    def _seat_off(self, t_s: float, ll: float, lr: float) -> Transition | None:
         """Seated (this sitting's angles learnt): the feet take the body's weight off the seat.  Against the
         standing load once the wearer has stood (``_SEAT_OFF_FRAC`` of it), else against the seated load
         (``_SEAT_OFF_RATIO`` times it); only when the seat took weight (``_SEATED_LOAD_FRAC``), so feet that read
-        the same seated as standing leave the stand-up to the thigh's rise."""
+        the same seated as standing leave the stand-up to the thigh's rise.  Each foot takes
+        ``_SEAT_OFF_EACH`` of it at least: an insole stuck high under a seated wearer is not a stand-up."""
         ws, wt = self._w_seat, self._w_stand
+        load = ll + lr
         if wt == wt:
-            if ws < _SEATED_LOAD_FRAC * wt and load >= _SEAT_OFF_FRAC * wt:
-                return self._fire(t_s, Mode.WALK, "both", "foot_load", load / wt, _SEAT_OFF_FRAC,
-                                  "seat-off (the feet carry the standing load)")
-        elif ws > 0.0 and load >= _SEAT_OFF_RATIO * ws:
-            return self._fire(t_s, Mode.WALK, "both", "foot_load", load / ws, _SEAT_OFF_RATIO,
-                              "seat-off (the feet carry 3.5x the seated load; no standing seen yet)")
+            cut, ref, why = _SEAT_OFF_FRAC, wt, "seat-off (the feet carry the standing load)"
+            if not ws < _SEATED_LOAD_FRAC * wt:
+                return None
+        elif ws > 0.0:
+            cut, ref, why = _SEAT_OFF_RATIO, ws, "seat-off (the feet carry 3.5x the seated load; no standing seen yet)"
+        else:
+            return None
+        each = _SEAT_OFF_EACH * cut * ref
+        if load >= cut * ref and ll >= each and lr >= each:
+            return self._fire(t_s, Mode.WALK, "both", "foot_load", load / ref, cut, why)
         return None
 
     def _from_posture(self, t_s: float) -> Transition | None:

@@ -145,7 +145,7 @@ def _params(ev) -> str:
     consts = [
         ("TAU", ev.velocity_tau_s), ("MAX_GAP", ev.max_gap_s), ("RESYNC", ev.resync_s),
         ("NEG_TOL", -ev.load_negative_tolerance_n), ("REF0", ref0), ("QUIET_V", ev.standing_quiet_dps),
-        ("FROZEN_V", 2.0 * ev.standing_quiet_dps),
+        ("FROZEN_V", ev.standing_quiet_dps),
         ("QUIET_HOLD", ev.standing_hold_s), ("REF_TAU", ev.standing_tau_s), ("SEAT_TAU", ev.seated_tau_s),
         ("BOUNDARY", ev.sit_boundary_deg), ("SEATED_ABOVE", ev.sit_boundary_deg + ev.sit_hysteresis_deg),
         ("SIT_H", ev.sit_hysteresis_deg), ("SIT_DS", ev.sit_min_double_support_s), ("SPLIT", ev.sit_max_split_deg),
@@ -559,9 +559,11 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_ADAPT_KEEP 256
 #define TD_SPIKE_PERSIST_S 0.05
 #define TD_FROZEN_S 0.1
+#define TD_HELD_LOAD_N 5.0
 #define TD_SPIKE_ACC_DPS2 1.0e4
 #define TD_SEAT_OFF_FRAC 0.85
 #define TD_SEAT_OFF_RATIO 3.5
+#define TD_SEAT_OFF_EACH 0.3
 #define TD_SEATED_LOAD_FRAC 0.6
 #define TD_SEAT_BAND_LO 0.75
 #define TD_SEAT_BAND_HI 1.25
@@ -920,15 +922,23 @@ static void td_learn_seat(td_state *s, double t, double dt, double load) {
     }
 }
 
-/* seated: the feet take the body's weight off the seat (detector.py _seat_off) */
-static int td_seat_off(td_state *s, double t, double load, td_transition *out) {
-    double ws = s->w_seat, wt = s->w_stand;
+/* seated: the feet take the body's weight off the seat, each its share (detector.py _seat_off) */
+static int td_seat_off(td_state *s, double t, double ll, double lr, td_transition *out) {
+    double ws = s->w_seat, wt = s->w_stand, cut, ref, each;
     if (wt == wt) {
-        if (ws < TD_SEATED_LOAD_FRAC * wt && load >= TD_SEAT_OFF_FRAC * wt)
-            return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_FOOT_LOAD, load / wt, TD_SEAT_OFF_FRAC, out);
-    } else if (ws > 0.0 && load >= TD_SEAT_OFF_RATIO * ws) {
-        return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_FOOT_LOAD, load / ws, TD_SEAT_OFF_RATIO, out);
+        if (!(ws < TD_SEATED_LOAD_FRAC * wt))
+            return 0;
+        cut = TD_SEAT_OFF_FRAC;
+        ref = wt;
+    } else if (ws > 0.0) {
+        cut = TD_SEAT_OFF_RATIO;
+        ref = ws;
+    } else {
+        return 0;
     }
+    each = TD_SEAT_OFF_EACH * cut * ref;
+    if (ll + lr >= cut * ref && ll >= each && lr >= each)
+        return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_FOOT_LOAD, (ll + lr) / ref, cut, out);
     return 0;
 }
 
@@ -1168,7 +1178,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
     int ok, fine, evl, evr, lc, rc, bad_l, bad_r, ended;
-    double dt, lim, typ, a, inv_dt, dl, dr, step, pl, pr;
+    double dt, lim, typ, a, inv_dt, dl, dr, step, pl, pr, dll, dlr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && P_NEG_TOL <= ll &&
@@ -1188,9 +1198,12 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         s->held = s->moving_in && t - s->same_since >= TD_FROZEN_S;
     } else {
         lim = P_FROZEN_V * (t - s->t_in);
-        s->moving_in = (thl - s->last_in[0] > lim || s->last_in[0] - thl > lim || thr - s->last_in[1] > lim ||
-                        s->last_in[1] - thr > lim) &&
-                       (L->v > P_FROZEN_V || -L->v > P_FROZEN_V || R->v > P_FROZEN_V || -R->v > P_FROZEN_V);
+        dll = ll - s->last_in[2];
+        dlr = lr - s->last_in[3];
+        s->moving_in = ((thl - s->last_in[0] > lim || s->last_in[0] - thl > lim || thr - s->last_in[1] > lim ||
+                         s->last_in[1] - thr > lim) &&
+                        (L->v > P_FROZEN_V || -L->v > P_FROZEN_V || R->v > P_FROZEN_V || -R->v > P_FROZEN_V)) ||
+                       dll > TD_HELD_LOAD_N || -dll > TD_HELD_LOAD_N || dlr > TD_HELD_LOAD_N || -dlr > TD_HELD_LOAD_N;
         s->last_in[0] = thl;
         s->last_in[1] = thr;
         s->last_in[2] = ll;
@@ -1308,7 +1321,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         else if (td_from_posture(s, t, out))
             return 1;
     }
-    if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll + lr, out))
+    if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
         return 1;
     if (s->pend_leg >= 0 && td_confirm_descent(s, t, evl, evr, out))
         return 1;
