@@ -417,6 +417,34 @@ def test_feet_that_read_the_same_seated_as_standing_leave_the_stand_up_to_the_th
     assert not named  # a constant load through the sit-down, both thighs flexing together, is not a stuck insole
 
 
+def test_one_noisy_sample_at_1_khz_is_one_rejected_sample_not_a_chain():
+    """The first plateau rule kept rejecting a thigh moving on its course after one sample was rejected (each
+    real sample lies within one sample's step of the last rejected one): 50 ms of drops and a restart."""
+    det = Detector.from_yaml()
+    for k in range(400):
+        t = k / 1000.0
+        th = 10.0 + 300.0 * t + (1.7 if k == 200 else 0.0)  # 300 deg/s, one sample 1.7 deg high
+        det.update(t, 10.0, th, 350.0 + k % 2, 350.0)
+    assert det.rejected["spike"] <= 1 and det.gaps == 0 and not det.stale
+
+
+def test_feet_placed_after_resting_lightly_are_no_stand_up_and_an_early_step_leaves_the_posture_to_decide():
+    """Before any standing, seat-off is 3.5 x the seated load: feet resting at 8 N each, then placed at 45 N,
+    fired it.  It also needs 5 x contact_on_n.  And an encoder step inside the first resync window kept the
+    default mode (walk) under a seated wearer: the posture decides at start-up."""
+    det = Detector.from_yaml()
+    for k in range(600):
+        t = k / 100.0
+        w = 8.0 if t < 3.0 else 45.0
+        assert det.update(t, 85.0 + 0.1 * (k % 2), 84.0, w, w) is None
+    assert det.mode is Mode.SIT
+    det = Detector.from_yaml()
+    for k in range(300):
+        t = k / 100.0
+        det.update(t, 85.0 + (30.0 if t >= 0.1 else 0.0) + 0.1 * (k % 2), 84.0, 60.0 + k % 3, 60.0)
+    assert det.mode is Mode.SIT and det.gaps == 1
+
+
 def test_a_zero_filled_reading_while_seated_is_a_dropout_not_a_stand_up():
     """A bridge that fills lost readings with zeros: 0.5 s of all-zero samples under a seated wearer.  The
     jump to 0 deg persisted past the spike window, so it was taken for an angle step, and the posture after it

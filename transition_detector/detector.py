@@ -73,6 +73,7 @@ _SEAT_OFF_FRAC = 0.85
 # before any standing is seen (a wearer who starts seated): the feet carry this multiple of their seated load (seated
 # feet carry 15-30 % of the body weight, so 3.5x is 50-105 %: near seat-off, above a seated shift of the feet)
 _SEAT_OFF_RATIO = 3.5
+_SEAT_OFF_MIN_ON = 5.0  # ... and never below this many contact_on_n (feet resting lightly, then placed, are no rise)
 _SEAT_OFF_EACH = 0.3  # ... each foot this share of it at least (an insole stuck high under a seated wearer is not it)
 _SEAT_BAND_LO, _SEAT_BAND_HI = 0.75, 1.25  # the seated load is learnt from loads within this band of it
 _SEATED_LOAD_FRAC = 0.6
@@ -616,7 +617,9 @@ class Detector:
             v = self._frozen_v
             lim = v * (t_s - self._t_in)
             lv, rv = self._left.v, self._right.v
-            dll, dlr = ll - last[2], lr - last[3]
+            # (a load only between two loaded readings: a contact switch's edge from or to 0 is no motion)
+            dll = ll - last[2] if ll > 0.0 and last[2] > 0.0 else 0.0
+            dlr = lr - last[3] if lr > 0.0 and last[3] > 0.0 else 0.0
             self._moving_in = (((thigh_left_deg - last[0] > lim or last[0] - thigh_left_deg > lim
                                  or thigh_right_deg - last[1] > lim or last[1] - thigh_right_deg > lim)
                                 and (lv > v or -lv > v or rv > v or -rv > v))
@@ -661,20 +664,25 @@ class Detector:
                    + _SPIKE_ACC_DPS2 * dt * (self._spike_lag + 0.5 * dt))
             dl = thigh_left_deg - left.raw - left.v * dt
             dr = thigh_right_deg - right.raw - right.v * dt
-            # a thigh still on its spike's plateau (no jump back from it) is still spiking, however close to
-            # where the thigh was heading the plateau has come
+            # a thigh still on its spike's plateau (no jump back from the level it jumped to, which stood off its
+            # course) is still spiking, however close to where the thigh was heading the plateau has come
             step = self._max_rate * (t_s - self._spike_t)
             pl = thigh_left_deg - self._spike_l
             pr = thigh_right_deg - self._spike_r
-            if -step <= pl <= step:
+            ql = dl - pl  # the plateau's level against the course: off it by more than one sample's noise
+            qr = dr - pr
+            off = step + _SPIKE_NOISE_DEG
+            if -step <= pl <= step and (ql > off or -ql > off):
                 dl = _INF
-            if -step <= pr <= step:
+            if -step <= pr <= step and (qr > off or -qr > off):
                 dr = _INF
         if dl > lim or -dl > lim or dr > lim or -dr > lim:
             return self._spike(t_s, thigh_left_deg, thigh_right_deg, ll, lr, dl > lim or -dl > lim,
                                dr > lim or -dr > lim)
         ended = self._spike_since != _INF
-        self._spike_since = _INF
+        if ended:
+            self._spike_since = _INF
+            self._spike_l = self._spike_r = math.nan
         a = dt / (self._tau + dt)
         inv_dt = 1.0 / dt
         evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
@@ -727,8 +735,9 @@ class Detector:
             if t_s < self._fresh_from:
                 return None
             self._stale = False
-            if self._keep_mode:
-                self._keep_mode = False
+            keep = self._keep_mode and self._started  # (at start-up the posture still decides)
+            self._keep_mode = False
+            if keep:
                 self.mode_reason = f"{self._mode.label} kept after an angle step"
             else:
                 tr = self._from_posture(t_s)
@@ -925,7 +934,7 @@ class Detector:
         else:
             return None
         each = _SEAT_OFF_EACH * cut * ref
-        if load >= cut * ref and ll >= each and lr >= each:
+        if load >= cut * ref and ll >= each and lr >= each and load >= _SEAT_OFF_MIN_ON * self._left._on:
             return self._fire(t_s, Mode.WALK, "both", "foot_load", load / ref, cut, why)
         return None
 
@@ -1108,8 +1117,9 @@ class Detector:
         else:  # loaded: not named while both thighs move together the same way (a sit-down or a stand-up, feet
             # loaded: a contact switch reads them constant); once named it stays dead until its load moves
             d = leg.tf - other.tf
-            if not leg.dead and -_STANDING_SPLIT_DEG <= d <= _STANDING_SPLIT_DEG and leg.v * other.v > 0.0:
-                return ""
+            if not leg.dead and ((-_STANDING_SPLIT_DEG <= d <= _STANDING_SPLIT_DEG and leg.v * other.v > 0.0)
+                                 or (leg.tf > leg._b + leg._h and other.tf > other._b + other._h)):
+                return ""  # (nor while seated: a seated foot's load need not move)
             win = self._fault_win if self._fault_win < _LOADED_FAULT_S else _LOADED_FAULT_S
         if self._t - leg.t_anchor >= win and leg.thmax >= self._fault_range \
                 and (other.t_anchor > leg.t_anchor or other.dead):
@@ -1138,8 +1148,10 @@ class Detector:
         if self._spike_since == _INF:
             self._spike_since = t_s
         self._spike_t = t_s
-        self._spike_l = thl if bad_l else math.nan  # NaN: that thigh is judged by its heading alone
-        self._spike_r = thr if bad_r else math.nan
+        if bad_l and self._spike_l != self._spike_l:  # the level a thigh jumped to (NaN: judged by its heading)
+            self._spike_l = thl
+        if bad_r and self._spike_r != self._spike_r:
+            self._spike_r = thr
         return None
 
     def _time_fault(self, t_s: float) -> bool:
@@ -1176,6 +1188,7 @@ class Detector:
         self._fresh_from = t_s + self._resync
         self._keep_mode = False
         self._spike_since = _INF
+        self._spike_l = self._spike_r = math.nan
         self._quiet_since = _INF
         self._seat_since = _INF
         self._left.restart(t_s, thl, ll)

@@ -564,6 +564,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SEAT_OFF_FRAC 0.85
 #define TD_SEAT_OFF_RATIO 3.5
 #define TD_SEAT_OFF_EACH 0.3
+#define TD_SEAT_OFF_MIN_ON 5.0
 #define TD_SEATED_LOAD_FRAC 0.6
 #define TD_SEAT_BAND_LO 0.75
 #define TD_SEAT_BAND_HI 1.25
@@ -937,7 +938,7 @@ static int td_seat_off(td_state *s, double t, double ll, double lr, td_transitio
         return 0;
     }
     each = TD_SEAT_OFF_EACH * cut * ref;
-    if (ll + lr >= cut * ref && ll >= each && lr >= each)
+    if (ll + lr >= cut * ref && ll >= each && lr >= each && ll + lr >= TD_SEAT_OFF_MIN_ON * P_ON)
         return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_FOOT_LOAD, (ll + lr) / ref, cut, out);
     return 0;
 }
@@ -1027,8 +1028,9 @@ static int td_insole_fault(const td_state *s, const td_leg *g, const td_leg *o) 
         win = P_FAULT_WIN;
     } else { /* loaded: not while both thighs move together the same way (a sit-down, feet loaded) */
         d = g->tf - o->tf; /* once named it stays dead until its load moves */
-        if (!g->dead && -TD_STANDING_SPLIT_DEG <= d && d <= TD_STANDING_SPLIT_DEG && g->v * o->v > 0.0)
-            return 0;
+        if (!g->dead && ((-TD_STANDING_SPLIT_DEG <= d && d <= TD_STANDING_SPLIT_DEG && g->v * o->v > 0.0) ||
+                         (g->tf > g->b + g->h && o->tf > o->b + o->h)))
+            return 0; /* nor while seated: a seated foot's load need not move */
         win = P_FAULT_WIN < TD_LOADED_FAULT_S ? P_FAULT_WIN : TD_LOADED_FAULT_S;
     }
     return s->t - g->t_anchor >= win && g->thmax >= P_FAULT_RANGE && (o->t_anchor > g->t_anchor || o->dead);
@@ -1046,6 +1048,7 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     s->fresh_from = t + P_RESYNC;
     s->keep_mode = 0;
     s->spike_since = INFINITY;
+    s->spike_l = s->spike_r = NAN;
     s->quiet_since = INFINITY;
     s->seat_since = INFINITY;
     leg_restart(&s->left, t, thl, ll);
@@ -1070,8 +1073,10 @@ static void td_spike(td_state *s, double t, double thl, double thr, double ll, d
     if (s->spike_since == INFINITY)
         s->spike_since = t;
     s->spike_t = t;
-    s->spike_l = bad_l ? thl : NAN;
-    s->spike_r = bad_r ? thr : NAN;
+    if (bad_l && s->spike_l != s->spike_l) /* the level a thigh jumped to */
+        s->spike_l = thl;
+    if (bad_r && s->spike_r != s->spike_r)
+        s->spike_r = thr;
 }
 
 static int td_time_fault(td_state *s, double t) {
@@ -1177,8 +1182,8 @@ void td_init(td_state *s) { td_init_mode(s, -1); }
 int td_update(td_state *s, double t, double thl, double thr, double ll, double lr, td_transition *out) {
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
-    int ok, fine, evl, evr, lc, rc, bad_l, bad_r, ended;
-    double dt, lim, typ, a, inv_dt, dl, dr, step, pl, pr, dll, dlr;
+    int ok, fine, evl, evr, lc, rc, bad_l, bad_r, ended, keep;
+    double dt, lim, typ, a, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && P_NEG_TOL <= ll &&
@@ -1198,8 +1203,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         s->held = s->moving_in && t - s->same_since >= TD_FROZEN_S;
     } else {
         lim = P_FROZEN_V * (t - s->t_in);
-        dll = ll - s->last_in[2];
-        dlr = lr - s->last_in[3];
+        dll = ll > 0.0 && s->last_in[2] > 0.0 ? ll - s->last_in[2] : 0.0; /* a switch's edge is no motion */
+        dlr = lr > 0.0 && s->last_in[3] > 0.0 ? lr - s->last_in[3] : 0.0;
         s->moving_in = ((thl - s->last_in[0] > lim || s->last_in[0] - thl > lim || thr - s->last_in[1] > lim ||
                          s->last_in[1] - thr > lim) &&
                         (L->v > P_FROZEN_V || -L->v > P_FROZEN_V || R->v > P_FROZEN_V || -R->v > P_FROZEN_V)) ||
@@ -1253,9 +1258,12 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         step = P_MAX_RATE * (t - s->spike_t); /* a thigh still on its spike's plateau is still spiking */
         pl = thl - s->spike_l;
         pr = thr - s->spike_r;
-        if (-step <= pl && pl <= step)
+        ql = dl - pl; /* the plateau's level against the course */
+        qr = dr - pr;
+        off = step + TD_SPIKE_NOISE_DEG;
+        if (-step <= pl && pl <= step && (ql > off || -ql > off))
             dl = INFINITY;
-        if (-step <= pr && pr <= step)
+        if (-step <= pr && pr <= step && (qr > off || -qr > off))
             dr = INFINITY;
     }
     bad_l = dl > lim || -dl > lim;
@@ -1265,7 +1273,10 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         return 0;
     }
     ended = s->spike_since != INFINITY;
-    s->spike_since = INFINITY;
+    if (ended) {
+        s->spike_since = INFINITY;
+        s->spike_l = s->spike_r = NAN;
+    }
     s->samples++;
     typ = s->dt_typ;
     if (ended) {
@@ -1316,9 +1327,9 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (t < s->fresh_from)
             return 0;
         s->stale = 0;
-        if (s->keep_mode)
-            s->keep_mode = 0;
-        else if (td_from_posture(s, t, out))
+        keep = s->keep_mode && s->started; /* at start-up the posture still decides */
+        s->keep_mode = 0;
+        if (!keep && td_from_posture(s, t, out))
             return 1;
     }
     if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
