@@ -383,6 +383,31 @@ def test_a_stand_up_fires_at_seat_off_before_the_thighs_move(course, how):
     assert det.mode_reason.startswith("seat-off") and how in det.mode_reason
 
 
+def test_contact_switches_are_not_named_stuck_after_a_sitting_and_the_flight_after_it_starts_on_time():
+    """Contact switches read a constant load from the sit-down to the first step after standing up.  The
+    sitting's flexion counted as the swing that must move a live insole, so once the wearer stood still both
+    were named stuck, and the next flight's W->SA came 1.2 s late.  A sitting is no swing."""
+    from dataclasses import replace
+
+    from transition_detector.synth import DEMO_COURSE, population
+
+    subj = replace(population(1, 1000)[0], noise_deg=0.0, load_noise_n=0.0, rate_hz=100.0)
+    rec = simulate(DEMO_COURSE + ",stairs_up:6,stand:2,walk:3", subj, seed=5)
+    switch = {k: np.where(getattr(rec, k) >= 40.0, 500.0, 0.0) for k in ("load_left_n", "load_right_n")}
+    sits = [c.t_s for c in rec.changes() if c.target is Mode.SIT]
+    ups = [c.t_s for c in rec.changes() if c.target is Mode.STAIR_ASCENT and c.t_s > sits[-1]]
+    det = Detector.from_yaml()
+    named, found = set(), None
+    for row in _rec_like(rec, **switch).rows():
+        tr = det.update(*row)
+        if sits[-1] <= row[0] <= ups[0]:
+            named.update(det.active_faults)
+        if tr is not None and tr.name == "walk_to_stair_ascent" and found is None and row[0] > ups[0] - 1.0:
+            found = row[0]
+    assert not named
+    assert found is not None and found - ups[0] < 1.0
+
+
 def test_an_insole_stuck_high_under_a_seated_wearer_is_no_stand_up():
     """Seat-off needs each foot to take its share: one insole stuck at the body weight (or 2000 N) while the
     wearer sits made both loads' sum pass the standing load at once, a false S->W 2 s before the stand-up."""
@@ -411,7 +436,7 @@ def test_feet_that_read_the_same_seated_as_standing_leave_the_stand_up_to_the_th
         tr = det.update(*row)
         if tr is not None and tr.name == "sit_to_walk":
             trs.append(tr)
-        if sit - 0.5 <= row[0] <= label + 2.0:
+        if sit - 0.5 <= row[0] <= label + 2.5:  # through the sitting and the standing after it
             named.update(det.active_faults)
     assert len(trs) == 1 and trs[0].feature != "foot_load" and 0.5 < trs[0].t_s - label < 1.5
     assert not named  # a constant load through the sit-down, both thighs flexing together, is not a stuck insole

@@ -1108,7 +1108,7 @@ class Detector:
         showed it dead (:meth:`_airborne_other`), or for ``fault_window_s`` (``_LOADED_FAULT_S`` at a loaded value)
         while its thigh swung (flexed by ``fault_thigh_range_deg`` from its lowest angle) and the other insole's
         load moved (or that insole is dead itself: a second insole failing is named too); a loaded one not while
-        both thighs move together (feet that read a constant load through a sit-down are not stuck)."""
+        both thighs move together or sit (feet that read a constant load through a sit-down are not stuck)."""
         other = self._right if leg is self._left else self._left
         if leg.t_anchor <= leg.t_flag:
             return "zero" if leg.anchor < leg._off else "stuck"
@@ -1116,10 +1116,14 @@ class Detector:
             win = self._fault_win
         else:  # loaded: not named while both thighs move together the same way (a sit-down or a stand-up, feet
             # loaded: a contact switch reads them constant); once named it stays dead until its load moves
-            d = leg.tf - other.tf
-            if not leg.dead and ((-_STANDING_SPLIT_DEG <= d <= _STANDING_SPLIT_DEG and leg.v * other.v > 0.0)
-                                 or (leg.tf > leg._b + leg._h and other.tf > other._b + other._h)):
-                return ""  # (nor while seated: a seated foot's load need not move)
+            if not leg.dead:
+                if leg.tf > leg._b + leg._h and other.tf > other._b + other._h:
+                    leg.thmin = leg.raw  # nor while seated, and the sitting is no swing: the flexion that must
+                    leg.thmax = 0.0  # move a live insole counts again from here
+                    return ""
+                d = leg.tf - other.tf
+                if -_STANDING_SPLIT_DEG <= d <= _STANDING_SPLIT_DEG and leg.v * other.v > 0.0:
+                    return ""
             win = self._fault_win if self._fault_win < _LOADED_FAULT_S else _LOADED_FAULT_S
         if self._t - leg.t_anchor >= win and leg.thmax >= self._fault_range \
                 and (other.t_anchor > leg.t_anchor or other.dead):

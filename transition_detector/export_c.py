@@ -1020,17 +1020,23 @@ static void td_adapt(td_state *s, int evl, int evr) {
     (void)c;
 }
 
-static int td_insole_fault(const td_state *s, const td_leg *g, const td_leg *o) {
+static int td_insole_fault(const td_state *s, td_leg *g, const td_leg *o) {
     double win, d;
     if (g->t_anchor <= g->t_flag)
         return 1;
     if (g->anchor < P_ON) {
         win = P_FAULT_WIN;
-    } else { /* loaded: not while both thighs move together the same way (a sit-down, feet loaded) */
-        d = g->tf - o->tf; /* once named it stays dead until its load moves */
-        if (!g->dead && ((-TD_STANDING_SPLIT_DEG <= d && d <= TD_STANDING_SPLIT_DEG && g->v * o->v > 0.0) ||
-                         (g->tf > g->b + g->h && o->tf > o->b + o->h)))
-            return 0; /* nor while seated: a seated foot's load need not move */
+    } else { /* loaded: not while both thighs sit or move together the same way; once named, dead until it moves */
+        if (!g->dead) {
+            if (g->tf > g->b + g->h && o->tf > o->b + o->h) {
+                g->thmin = g->raw; /* the sitting is no swing: the flexion counts again from here */
+                g->thmax = 0.0;
+                return 0;
+            }
+            d = g->tf - o->tf;
+            if (-TD_STANDING_SPLIT_DEG <= d && d <= TD_STANDING_SPLIT_DEG && g->v * o->v > 0.0)
+                return 0;
+        }
         win = P_FAULT_WIN < TD_LOADED_FAULT_S ? P_FAULT_WIN : TD_LOADED_FAULT_S;
     }
     return s->t - g->t_anchor >= win && g->thmax >= P_FAULT_RANGE && (o->t_anchor > g->t_anchor || o->dead);
