@@ -347,7 +347,6 @@ class Detector:
         self._learn_ref = bool(ev.standing_reference)
         self._ref0 = ev.standing_default_deg if self._learn_ref else 0.0
         self._quiet_v = ev.standing_quiet_dps
-        self._frozen_v = ev.standing_quiet_dps
         self._quiet_hold = ev.standing_hold_s
         self._ends_stairs = bool(ev.standing_ends_stairs)
         self._ref_tau = ev.standing_tau_s
@@ -369,6 +368,7 @@ class Detector:
         self._max_rate = ev.max_thigh_rate_dps
         self._max_jump = ev.max_jump_s
         self._fault_win = ev.fault_window_s
+        self._loaded_win = min(ev.fault_window_s, _LOADED_FAULT_S)
         self._fault_range = ev.fault_thigh_range_deg
         self._fault_hold = ev.fault_hold_s
         self._adapt_n = int(ev.adapt_min_strides)
@@ -614,7 +614,7 @@ class Detector:
             # a thigh that moved into this reading (its last step and its filtered velocity above
             # standing_quiet_dps, so neither a smooth stop nor an encoder's quantisation step), or a load that
             # changed by more than _HELD_LOAD_N, cannot stop dead: if the reading repeats, it is held
-            v = self._frozen_v
+            v = self._quiet_v
             lim = v * (t_s - self._t_in)
             lv, rv = self._left.v, self._right.v
             # (a load only between two loaded readings: a contact switch's edge from or to 0 is no motion)
@@ -629,12 +629,9 @@ class Detector:
             self._same_since = t_s
             if self._held and fine:  # the readings come back after a hold: a dropout; what the legs did is lost
                 self._held = False
-                self.samples += 1
-                self.gaps += 1
-                self._fault("dropout", t_s)
-                self._restart(t_s, thigh_left_deg, thigh_right_deg, ll if ll > 0.0 else 0.0, lr if lr > 0.0 else 0.0)
-                self._keep_mode = True
                 self._t_in = t_s
+                self._restart_keeping_mode(t_s, thigh_left_deg, thigh_right_deg, ll if ll > 0.0 else 0.0,
+                                           lr if lr > 0.0 else 0.0, dropout=True)
                 return None
             self._held = False
         self._t_in = t_s
@@ -660,13 +657,12 @@ class Detector:
             dl = thigh_left_deg - left.raw
             dr = thigh_right_deg - right.raw
         else:  # within a spike: against where each thigh was heading, so the limit does not grow with the spike
-            lim = (self._max_rate * (t_s - self._spike_t) + _SPIKE_NOISE_DEG
-                   + _SPIKE_ACC_DPS2 * dt * (self._spike_lag + 0.5 * dt))
+            step = self._max_rate * (t_s - self._spike_t)  # one sample at the max rate
+            lim = step + _SPIKE_NOISE_DEG + _SPIKE_ACC_DPS2 * dt * (self._spike_lag + 0.5 * dt)
             dl = thigh_left_deg - left.raw - left.v * dt
             dr = thigh_right_deg - right.raw - right.v * dt
             # a thigh still on its spike's plateau (no jump back from the level it jumped to, which stood off its
             # course) is still spiking, however close to where the thigh was heading the plateau has come
-            step = self._max_rate * (t_s - self._spike_t)
             pl = thigh_left_deg - self._spike_l
             pr = thigh_right_deg - self._spike_r
             ql = dl - pl  # the plateau's level against the course: off it by more than one sample's noise
@@ -1124,7 +1120,7 @@ class Detector:
                 d = leg.tf - other.tf
                 if -_STANDING_SPLIT_DEG <= d <= _STANDING_SPLIT_DEG and leg.v * other.v > 0.0:
                     return ""
-            win = self._fault_win if self._fault_win < _LOADED_FAULT_S else _LOADED_FAULT_S
+            win = self._loaded_win
         if self._t - leg.t_anchor >= win and leg.thmax >= self._fault_range \
                 and (other.t_anchor > leg.t_anchor or other.dead):
             return "zero" if leg.anchor < leg._off else "stuck"
@@ -1139,10 +1135,7 @@ class Detector:
         a jump that persists past ``_SPIKE_PERSIST_S`` is a new level: restart there."""
         if self._spike_since != _INF and t_s - self._spike_since > _SPIKE_PERSIST_S:
             self._spike_since = _INF  # not a spike: the angle stepped (re-homing); accept it as after a gap
-            self.samples += 1
-            self.gaps += 1
-            self._restart(t_s, thl, thr, ll, lr)
-            self._keep_mode = True  # an encoder stepping is no posture: the wearer's mode is not re-inferred
+            self._restart_keeping_mode(t_s, thl, thr, ll, lr, dropout=False)
             return None
         self.rejected["spike"] += 1
         if bad_l:
@@ -1184,6 +1177,16 @@ class Detector:
             return False
         self.rejected["time_not_increasing"] += 1
         return False
+
+    def _restart_keeping_mode(self, t_s: float, thl: float, thr: float, ll: float, lr: float, dropout: bool) -> None:
+        """Restart as after a gap, on a sample that is kept, without re-inferring the mode from the posture
+        after it (an encoder stepping or a bridge's held readings are no posture); ``dropout``: name one."""
+        self.samples += 1
+        self.gaps += 1
+        if dropout:
+            self._fault("dropout", t_s)
+        self._restart(t_s, thl, thr, ll, lr)
+        self._keep_mode = True
 
     def _restart(self, t_s: float, thl: float, thr: float, ll: float, lr: float) -> None:
         self._t = t_s

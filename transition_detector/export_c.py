@@ -145,7 +145,6 @@ def _params(ev) -> str:
     consts = [
         ("TAU", ev.velocity_tau_s), ("MAX_GAP", ev.max_gap_s), ("RESYNC", ev.resync_s),
         ("NEG_TOL", -ev.load_negative_tolerance_n), ("REF0", ref0), ("QUIET_V", ev.standing_quiet_dps),
-        ("FROZEN_V", ev.standing_quiet_dps),
         ("QUIET_HOLD", ev.standing_hold_s), ("REF_TAU", ev.standing_tau_s), ("SEAT_TAU", ev.seated_tau_s),
         ("BOUNDARY", ev.sit_boundary_deg), ("SEATED_ABOVE", ev.sit_boundary_deg + ev.sit_hysteresis_deg),
         ("SIT_H", ev.sit_hysteresis_deg), ("SIT_DS", ev.sit_min_double_support_s), ("SPLIT", ev.sit_max_split_deg),
@@ -1061,14 +1060,22 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     leg_restart(&s->right, t, thr, lr);
 }
 
+/* restart as after a gap without re-inferring the mode (an encoder step or held readings are no posture) */
+static void td_restart_keeping_mode(td_state *s, double t, double thl, double thr, double ll, double lr,
+                                    int dropout) {
+    s->samples++;
+    s->gaps++;
+    if (dropout)
+        td_fault(s, TD_FAULT_DROPOUT, t);
+    td_restart(s, t, thl, thr, ll, lr);
+    s->keep_mode = 1;
+}
+
 static void td_spike(td_state *s, double t, double thl, double thr, double ll, double lr, int bad_l,
                      int bad_r) {
     if (s->spike_since != INFINITY && t - s->spike_since > TD_SPIKE_PERSIST_S) {
         s->spike_since = INFINITY; /* not a spike: the angle stepped; accept it as after a gap */
-        s->samples++;
-        s->gaps++;
-        td_restart(s, t, thl, thr, ll, lr);
-        s->keep_mode = 1; /* an encoder stepping is no posture */
+        td_restart_keeping_mode(s, t, thl, thr, ll, lr, 0);
         return;
     }
     s->rejected[TD_R_SPIKE]++;
@@ -1208,12 +1215,12 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         /* four sensors repeating exactly after a thigh moved into the reading: held readings */
         s->held = s->moving_in && t - s->same_since >= TD_FROZEN_S;
     } else {
-        lim = P_FROZEN_V * (t - s->t_in);
+        lim = P_QUIET_V * (t - s->t_in);
         dll = ll > 0.0 && s->last_in[2] > 0.0 ? ll - s->last_in[2] : 0.0; /* a switch's edge is no motion */
         dlr = lr > 0.0 && s->last_in[3] > 0.0 ? lr - s->last_in[3] : 0.0;
         s->moving_in = ((thl - s->last_in[0] > lim || s->last_in[0] - thl > lim || thr - s->last_in[1] > lim ||
                          s->last_in[1] - thr > lim) &&
-                        (L->v > P_FROZEN_V || -L->v > P_FROZEN_V || R->v > P_FROZEN_V || -R->v > P_FROZEN_V)) ||
+                        (L->v > P_QUIET_V || -L->v > P_QUIET_V || R->v > P_QUIET_V || -R->v > P_QUIET_V)) ||
                        dll > TD_HELD_LOAD_N || -dll > TD_HELD_LOAD_N || dlr > TD_HELD_LOAD_N || -dlr > TD_HELD_LOAD_N;
         s->last_in[0] = thl;
         s->last_in[1] = thr;
@@ -1222,12 +1229,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         s->same_since = t;
         if (s->held && fine) { /* the readings come back after a hold: a dropout */
             s->held = 0;
-            s->samples++;
-            s->gaps++;
-            td_fault(s, TD_FAULT_DROPOUT, t);
-            td_restart(s, t, thl, thr, ll > 0.0 ? ll : 0.0, lr > 0.0 ? lr : 0.0);
-            s->keep_mode = 1;
             s->t_in = t;
+            td_restart_keeping_mode(s, t, thl, thr, ll > 0.0 ? ll : 0.0, lr > 0.0 ? lr : 0.0, 1);
             return 0;
         }
         s->held = 0;
@@ -1257,11 +1260,11 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         dl = thl - L->raw;
         dr = thr - R->raw;
     } else {
-        lim = P_MAX_RATE * (t - s->spike_t) + TD_SPIKE_NOISE_DEG +
-              TD_SPIKE_ACC_DPS2 * dt * (2.0 * P_TAU + 0.5 * dt);
+        step = P_MAX_RATE * (t - s->spike_t); /* one sample at the max rate */
+        lim = step + TD_SPIKE_NOISE_DEG + TD_SPIKE_ACC_DPS2 * dt * (2.0 * P_TAU + 0.5 * dt);
         dl = thl - L->raw - L->v * dt;
         dr = thr - R->raw - R->v * dt;
-        step = P_MAX_RATE * (t - s->spike_t); /* a thigh still on its spike's plateau is still spiking */
+        /* a thigh still on its spike's plateau is still spiking */
         pl = thl - s->spike_l;
         pr = thr - s->spike_r;
         ql = dl - pl; /* the plateau's level against the course */
