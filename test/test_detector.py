@@ -153,13 +153,58 @@ def test_quiet_standing_ends_a_stair_mode_unless_disabled(mode):
         if tr is not None:
             got.append(tr)
     assert len(got) == 1 and got[0].source == mode and got[0].target == Mode.WALK
-    assert got[0].feature == "standing_s" and got[0].value >= 0.5 and got[0].leg == "both"
+    # both thighs at their standing angles: standing on the level after 0.2 s
+    assert got[0].feature == "standing_s" and got[0].value >= 0.2 and got[0].leg == "both"
     assert det.mode == Mode.WALK
+    # still, but one thigh flexed (the feet on different steps, a pause on the flight): quiet standing_hold_s
+    det = Detector.from_yaml()
+    t = _stand(det, 200, 0.005)
+    det.set_mode(mode)
+    got = []
+    for k in range(200):
+        t += 0.005
+        tr = det.update(t, 22.0, 5.0, 350.0 + k % 3, 350.0)
+        if tr is not None:
+            got.append((k, tr))
+    assert len(got) == 1 and got[0][1].target == Mode.WALK and got[0][1].value >= 0.5
     off = Detector.from_yaml(standing_ends_stairs=0.0)
     t = _stand(off, 40, 0.005)
     off.set_mode(mode)
     assert all(off.update(t + 0.005 * (i + 1), 5.0, 5.0, 350.0 + i % 3, 350.0) is None for i in range(200))
     assert off.mode == mode
+
+
+@pytest.mark.parametrize("rate", [100.0, 1000.0])
+def test_a_stop_at_the_bottom_of_the_stairs_ends_the_descent_once_both_thighs_stand(rate):
+    """A bottom stop: the last descent step lands with the trailing thigh still flexed on the stair, that leg
+    steps down beside it and both settle to standing.  No heel strike shows a level step (the trailing thigh never
+    trails behind), so quiet standing (0.5 s) used to end the descent 1.5-2.1 s after the label; on a flight
+    both thighs never stand near their standing angles together.  Now: 0.2 s after they do."""
+    dt = 1.0 / rate
+    det = Detector.from_yaml()
+    t = 0.0
+    for k in range(int(1.0 * rate)):  # quiet standing at 0 / 0 deg: the standing angles
+        t += dt
+        det.update(t, 0.0, 0.0, 350.0 + k % 2, 350.0)
+    det.set_mode(Mode.STAIR_DESCENT)
+    # (t from the start of the closing stance, s) -> (left thigh, right thigh, left load, right load): the right
+    # foot landed on the floor; the left stands on the last stair, flexed, then swings down beside it
+    keys = [(0.0, 15.0, 7.0, 450.0, 250.0), (0.15, 17.0, 6.0, 20.0, 650.0), (0.3, 13.0, 4.0, 0.0, 700.0),
+            (0.5, 3.0, 3.0, 0.0, 700.0), (0.52, 3.0, 3.0, 200.0, 500.0), (0.95, 0.0, 0.0, 350.0, 350.0),
+            (2.5, 0.0, 0.0, 350.0, 350.0)]
+    kt = [k[0] for k in keys]
+    got = []
+    for k in range(int(2.5 * rate)):
+        u = k * dt
+        row = [float(np.interp(u, kt, [key[j] for key in keys])) for j in range(1, 5)]
+        tr = det.update(t + u, row[0], row[1], row[2] + k % 2, row[3])
+        if tr is not None:
+            got.append((u, tr))
+    assert [(tr.source, tr.target) for _, tr in got] == [(Mode.STAIR_DESCENT, Mode.WALK)]
+    u, tr = got[0]
+    assert tr.feature == "standing_s" and "upright" in det.mode_reason
+    # the thighs are within 8 deg of standing from ~0.45 s (still from ~0.55 s): well before 0.5 s of quiet standing
+    assert 0.6 < u < 1.0, u
 
 
 def test_readings_held_by_a_bridge_are_no_standing_and_no_gait_event():

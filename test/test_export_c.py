@@ -174,9 +174,9 @@ def test_injected_faults_give_the_same_transitions(lib, demo, kind):
         assert flagged, "no heel strike showed the other insole dead"
 
 
-def _stop_on_stairs(rec, mode: Mode, hold_s: float = 1.5) -> list:
+def _stop_on_stairs(rec, mode: Mode, hold_s: float = 1.5, left_deg: float = 5.0) -> list:
     """The recording with the wearer stopping in double support in the middle of the first
-    stretch detected as ``mode``: both thighs move to 5 deg in 0.5 s (a smooth ramp: a thigh cannot stop
+    stretch detected as ``mode``: the thighs move to ``left_deg`` / 5 deg in 0.5 s (a smooth ramp: a thigh cannot stop
     dead, and readings that repeat after a thigh moved fast are held ones), hold still for ``hold_s``
     and move back; quiet standing ends the stair mode."""
     rows = _rows(rec)
@@ -201,15 +201,18 @@ def _stop_on_stairs(rec, mode: Mode, hold_s: float = 1.5) -> list:
     pose = []
     for k in range(1, 2 * ramp + hold):
         w = 0.5 - 0.5 * math.cos(math.pi * min(k, ramp, 2 * ramp + hold - k) / ramp)  # 0 -> 1, hold, 1 -> 0
-        pose.append((t + k * dt, thl + w * (5.0 - thl), thr + w * (5.0 - thr), ll, lr))
+        pose.append((t + k * dt, thl + w * (left_deg - thl), thr + w * (5.0 - thr), ll, lr))
     tail = [(r[0] + len(pose) * dt, *r[1:]) for r in rows[i + 1:]]
     return rows[: i + 1] + pose + tail
 
 
+@pytest.mark.parametrize("left_deg", [5.0, 22.0])  # upright (0.2 s), and still with a thigh flexed (0.5 s)
 @pytest.mark.parametrize("mode", [Mode.STAIR_ASCENT, Mode.STAIR_DESCENT])
-def test_quiet_standing_on_stairs_ends_the_stair_mode_the_same(lib, demo, mode):
-    trs = _assert_same(_stop_on_stairs(demo, mode), Detector.from_yaml(), CDetector(lib), f"stop in {mode.label}")
-    assert (int(mode), int(Mode.WALK), FEATURE_IDS["standing_s"]) in {(t[1], t[2], t[4]) for t in trs}
+def test_quiet_standing_on_stairs_ends_the_stair_mode_the_same(lib, demo, mode, left_deg):
+    trs = _assert_same(_stop_on_stairs(demo, mode, left_deg=left_deg), Detector.from_yaml(), CDetector(lib),
+                       f"stop in {mode.label}")
+    ends = [t for t in trs if (t[1], t[2], t[4]) == (int(mode), int(Mode.WALK), FEATURE_IDS["standing_s"])]
+    assert ends and (ends[0][7] == _bits(0.2)) == (left_deg == 5.0)  # the cut: the upright hold or standing_hold_s
 
 
 def _hostile(rec, seed: int) -> list:

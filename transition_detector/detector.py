@@ -77,6 +77,12 @@ _SEAT_OFF_MIN_ON = 5.0  # ... and never below this many contact_on_n (feet resti
 _SEAT_OFF_EACH = 0.3  # ... each foot this share of it at least (an insole stuck high under a seated wearer is not it)
 _SEAT_BAND_LO, _SEAT_BAND_HI = 0.75, 1.25  # the seated load is learnt from loads within this band of it
 _SEATED_LOAD_FRAC = 0.6
+# on stairs, both feet loaded and both thighs still within _STAIR_STOP_BAND_DEG of their standing angles for
+# _STAIR_STOP_S is standing on the level (a bottom or top stop): on a flight the feet stand on different steps, one
+# thigh flexed, and double support lasts 0.1-0.2 s (measured: such a posture holds at most 52 ms inside a stair label,
+# synthetic and independent generator; a stop reaches it 0.4-0.8 s before standing_hold_s of quiet standing would end)
+_STAIR_STOP_S = 0.2
+_STAIR_STOP_BAND_DEG = 8.0
 _STANDING_SPLIT_DEG = 10.0  # standing, the thighs are within this of each other (on a stair they are 25-35 apart)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
@@ -441,6 +447,7 @@ class Detector:
         self._stale = True
         self._started = False
         self._quiet_since = _INF
+        self._upright_since = _INF
         self._seat_since = _INF
         self._t_last = -math.inf
         # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
@@ -686,6 +693,7 @@ class Detector:
         if self._held:  # held readings: the filters settle, but a "peak" where the thigh froze is no gait event,
             evl = evr = 0  # nor is the stillness a standing
             self._quiet_since = _INF
+            self._upright_since = _INF
         return self._machine(t_s, dt, evl, evr, ll, lr, ended)
 
     def _machine(self, t_s: float, dt: float, evl: int, evr: int, ll: float, lr: float,
@@ -723,6 +731,7 @@ class Detector:
                 return self._standing_walk(t_s)
         else:
             self._quiet_since = _INF
+            self._upright_since = _INF
         if left.tf > left._b + left._h and right.tf > right._b + right._h:  # seated (the wearer's adapted boundary)
             self._learn_seat(t_s, dt, left, right, ll + lr)
         else:
@@ -870,6 +879,12 @@ class Detector:
         q = self._quiet_v
         if (-q < left.v < q and -q < right.v < q and left.tf < left._b - left._h and right.tf < right._b - right._h
                 and self._mode is not Mode.SIT):
+            band = _STAIR_STOP_BAND_DEG * self._scale
+            if -band < left.tf - left.ref < band and -band < right.tf - right.ref < band:
+                if self._upright_since == _INF:
+                    self._upright_since = t_s
+            else:
+                self._upright_since = _INF
             if self._quiet_since == _INF:
                 self._quiet_since = t_s
             elif t_s - self._quiet_since >= self._quiet_hold:
@@ -885,8 +900,10 @@ class Detector:
                     w = self._w_stand
                     self._w_stand = load if w != w else w + dt / (self._ref_tau + dt) * (load - w)
                 return True
+            return t_s - self._upright_since >= _STAIR_STOP_S
         else:
             self._quiet_since = _INF
+            self._upright_since = _INF
         return False
 
     def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> None:
@@ -966,8 +983,11 @@ class Detector:
 
     def _standing_walk(self, t_s: float) -> Transition:
         """Standing still ends a stair mode (``standing_ends_stairs``)."""
-        return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold,
-                          "quiet standing")
+        if t_s - self._quiet_since >= self._quiet_hold:
+            return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold,
+                              "quiet standing")
+        return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._upright_since, _STAIR_STOP_S,
+                          "standing upright (both thighs near their standing angles)")
 
     def standing_angles(self) -> tuple[float, float]:
         """Learnt (left, right) standing thigh angles, deg (the ICF-1 reference)."""
@@ -1197,6 +1217,7 @@ class Detector:
         self._spike_since = _INF
         self._spike_l = self._spike_r = math.nan
         self._quiet_since = _INF
+        self._upright_since = _INF
         self._seat_since = _INF
         self._left.restart(t_s, thl, ll)
         self._right.restart(t_s, thr, lr)

@@ -492,7 +492,7 @@ typedef struct {
 typedef struct {
     td_leg left, right;
     int mode, initial_mode, stale, started, jump_n, ref_new; /* ref_new: no quiet standing seen yet */
-    double t, fresh_from, quiet_since, seat_since, t_last, dt_typ, spike_since, spike_t, spike_l, spike_r, jump_t, scale;
+    double t, fresh_from, quiet_since, upright_since, seat_since, t_last, dt_typ, spike_since, spike_t, spike_l, spike_r, jump_t, scale;
     int keep_mode; /* the restart was an angle step: keep the mode after it */
     double last_in[4], same_since; /* the last sample's readings, and since when they repeat */
     int held, moving_in; /* repeated for TD_FROZEN_S after a thigh moved into them: held by a bridge */
@@ -577,6 +577,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
 #define TD_LOADED_FAULT_S 0.4 /* detector._LOADED_FAULT_S */
 #define TD_STANDING_SPLIT_DEG 10.0 /* detector._STANDING_SPLIT_DEG */
+#define TD_STAIR_STOP_S 0.2 /* detector._STAIR_STOP_S */
+#define TD_STAIR_STOP_BAND_DEG 8.0 /* detector._STAIR_STOP_BAND_DEG */
 
 /* parameters */
 @PARAMS@
@@ -870,6 +872,13 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
     double q = P_QUIET_V, k, w;
     if (-q < L->v && L->v < q && -q < R->v && R->v < q && L->tf < L->b - L->h && R->tf < R->b - R->h &&
         s->mode != TD_SIT) {
+        double band = TD_STAIR_STOP_BAND_DEG * s->scale;
+        if (-band < L->tf - L->ref && L->tf - L->ref < band && -band < R->tf - R->ref && R->tf - R->ref < band) {
+            if (s->upright_since == INFINITY)
+                s->upright_since = t;
+        } else {
+            s->upright_since = INFINITY;
+        }
         if (s->quiet_since == INFINITY) {
             s->quiet_since = t;
         } else if (t - s->quiet_since >= P_QUIET_HOLD) {
@@ -889,8 +898,10 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
             }
             return 1;
         }
+        return t - s->upright_since >= TD_STAIR_STOP_S;
     } else {
         s->quiet_since = INFINITY;
+        s->upright_since = INFINITY;
     }
     return 0;
 }
@@ -1055,6 +1066,7 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     s->spike_since = INFINITY;
     s->spike_l = s->spike_r = NAN;
     s->quiet_since = INFINITY;
+    s->upright_since = INFINITY;
     s->seat_since = INFINITY;
     leg_restart(&s->left, t, thl, ll);
     leg_restart(&s->right, t, thr, lr);
@@ -1141,6 +1153,7 @@ void td_reset(td_state *s) {
     s->stale = 1;
     s->started = 0;
     s->quiet_since = INFINITY;
+    s->upright_since = INFINITY;
     s->seat_since = INFINITY;
     s->t_last = -INFINITY;
     s->pend_leg = -1;
@@ -1306,6 +1319,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (s->held) { /* held readings: no gait event, no standing */
         evl = evr = 0;
         s->quiet_since = INFINITY;
+        s->upright_since = INFINITY;
     }
     if (L->dead) {
         if (!td_insole_fault(s, L, R))
@@ -1324,9 +1338,12 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (lc && rc) {
         if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
             !s->stale && !s->held)
-            return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out);
+            return t - s->quiet_since >= P_QUIET_HOLD
+                       ? td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out)
+                       : td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->upright_since, TD_STAIR_STOP_S, out);
     } else {
         s->quiet_since = INFINITY;
+        s->upright_since = INFINITY;
     }
     if (L->tf > L->b + L->h && R->tf > R->b + R->h) /* seated (the wearer's adapted boundary) */
         td_learn_seat(s, t, dt, ll + lr);
