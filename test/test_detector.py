@@ -207,6 +207,22 @@ def test_a_stop_at_the_bottom_of_the_stairs_ends_the_descent_once_both_thighs_st
     assert 0.6 < u < 1.0, u
 
 
+def test_walking_off_the_stairs_when_the_stance_foot_leaves_as_this_one_lands_is_a_level_step():
+    """S1000-04 walks off the stairs briskly: at the first level heel strike the other foot (on the floor, its
+    thigh 11 deg behind standing) left 30 ms before, so there was no supporting thigh to read and the descent
+    ran on to the next heel strike, 1.55 s after the label (a false and a missed transition).  The other thigh
+    at its toe-off, that recent, judges the step."""
+    from transition_detector.sources import synthetic_population
+
+    rec = list(synthetic_population(5, seed=1000))[4]
+    res = replay(rec, Detector.from_yaml())
+    ends = [tr for tr in res.transitions if tr.source is Mode.STAIR_DESCENT and 16.0 < tr.t_s < 18.5]
+    assert len(ends) == 1 and ends[0].feature == "contra_hs" and ends[0].value < -5.0
+    assert ends[0].t_s - 16.5 < 1.2, ends[0].t_s  # label at 16.50 s; the next heel strike was at 18.06 s
+    s = score(rec, res.transitions, res.mode)
+    assert s.total_false == 0 and not s.missed
+
+
 def test_readings_held_by_a_bridge_are_no_standing_and_no_gait_event():
     """A bridge that repeats the last reading while the sensors are lost: all four channels frozen mid-flight
     read as standing still (SD->W, then W->SD at the next step), and the swing frozen mid-flexion made a

@@ -143,6 +143,12 @@ def test_synthetic_population_subject_gives_the_same_transitions(lib, i):
     assert len(trs) >= 6
 
 
+def test_walking_off_the_stairs_as_the_stance_foot_leaves_is_the_same(lib):
+    rec = list(sources.synthetic_population(5, seed=1000))[4]  # its other foot leaves 30 ms before the heel strike
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), rec.name)
+    assert (int(Mode.STAIR_DESCENT), int(Mode.WALK), FEATURE_IDS["contra_hs"]) in {(t[1], t[2], t[4]) for t in trs}
+
+
 @pytest.mark.parametrize("course", ["stand:3,sit:5,stand:2,walk:4,stand:2", "sit:5,stand:2,walk:4,stand:2"])
 def test_a_stand_up_at_seat_off_is_the_same(lib, course):
     """The feet taking the weight off the seat (against the standing load, or the seated one before any

@@ -774,9 +774,9 @@ class Detector:
             # the other thigh, if its foot supports the body (a descent step lands while the trailing foot
             # still stands on the upper step; a contact seen late finds that foot already swinging)
             if evl & _HS:
-                left.contra_hs = right.tf - right.ref if rc else math.nan
+                left.contra_hs = right.tf - right.ref if rc else self._contra_left(t_s, right)
             if evr & _HS:
-                right.contra_hs = left.tf - left.ref if lc else math.nan
+                right.contra_hs = left.tf - left.ref if lc else self._contra_left(t_s, left)
             if self._adapt_n:
                 self._adapt(evl, evr)
         if self._sink is not None:
@@ -797,6 +797,15 @@ class Detector:
         if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO and (left.dead or right.dead):
             return self._level_toe_off(t_s, left if evl & _TO else right)
         return None
+
+    def _contra_left(self, t_s: float, other: _Leg) -> float:
+        """In a descent, the other thigh at a heel strike whose other foot left the ground just before it (within
+        ``_FLIGHT_LEAD_S``: walking off the stairs briskly, the stance foot on the floor leaves as this one lands):
+        that thigh at its toe-off.  A foot leaving a stair leaves with its thigh flexed (the body is lowered over
+        it), one leaving the floor with its thigh behind: the level step can judge it.  Else none (NaN)."""
+        if self._mode is Mode.STAIR_DESCENT and t_s - other.t_change <= _FLIGHT_LEAD_S:
+            return other.theta_to - other.ref
+        return math.nan
 
     def _airborne_other(self, t_s: float, evl: int, evr: int) -> bool:
         """Walking has no flight phase: a heel strike whose other foot has read airborne since before this

@@ -835,6 +835,14 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
     return 0;
 }
 
+/* _Detector._contra_left: in a descent, the other thigh at its toe-off when that foot left within TD_FLIGHT_LEAD_S
+ * before this heel strike (walking off the stairs briskly), else none */
+static double td_contra_left(const td_state *s, double t, const td_leg *o) {
+    if (s->mode == TD_STAIR_DESCENT && t - o->t_change <= TD_FLIGHT_LEAD_S)
+        return o->theta_to - o->ref;
+    return NAN;
+}
+
 /* _Detector._airborne_other: no flight phase in walking; a heel strike whose other foot has read airborne
  * since before this foot's swing began shows that insole dead until its load moves */
 static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *g, td_leg *o) {
@@ -1376,9 +1384,9 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
             rc = R->contact || R->dead;
         }
         if (evl & TD_HS)
-            L->contra_hs = rc ? R->tf - R->ref : NAN;
+            L->contra_hs = rc ? R->tf - R->ref : td_contra_left(s, t, R);
         if (evr & TD_HS)
-            R->contra_hs = lc ? L->tf - L->ref : NAN;
+            R->contra_hs = lc ? L->tf - L->ref : td_contra_left(s, t, L);
         if (P_ADAPT_N)
             td_adapt(s, evl, evr);
     }
