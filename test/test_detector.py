@@ -223,6 +223,36 @@ def test_walking_off_the_stairs_when_the_stance_foot_leaves_as_this_one_lands_is
     assert s.total_false == 0 and not s.missed
 
 
+def test_an_insole_that_sticks_while_a_descent_waits_for_its_toe_off_still_confirms_it():
+    """A W->SD met at a heel strike waits for the other foot's toe-off.  If that insole sticks just after the heel
+    strike (not yet named: it needs a swing), no toe-off comes and the descent lapsed, to fire a step later, 1.5 s
+    after the label (S5000-00 of the robustness run).  An insole whose load has not moved for 0.1 s is read by its
+    thigh leaving the stance, as a dead one is."""
+    from transition_detector import faults
+    from transition_detector.sources import synthetic_population
+
+    checked = 0
+    for rec in list(synthetic_population(3, seed=5000)):
+        det = Detector.from_yaml()
+        waits = []  # (heel strike stamp, the other leg) of each W->SD held for the toe-off
+        for row in rec.rows():
+            before = det._pend
+            det.update(*row)
+            if det._pend is not None and det._pend is not before:
+                waits.append((row[0], det._pend[1].name))
+        for t_hs, other in waits:
+            clean = [tr for tr in replay(rec, Detector.from_yaml()).transitions
+                     if tr.target is Mode.STAIR_DESCENT and t_hs <= tr.t_s <= t_hs + 0.6]
+            if not clean:
+                continue  # a stopping step's W->SD that lapsed
+            bad = faults.stuck_insole(rec, other, t_hs + 0.05, t_hs + 3.0)
+            got = [tr for tr in replay(bad, Detector.from_yaml()).transitions
+                   if tr.target is Mode.STAIR_DESCENT and t_hs <= tr.t_s <= t_hs + 0.6]
+            assert got, (rec.name, t_hs, other)
+            checked += 1
+    assert checked >= 4
+
+
 def test_readings_held_by_a_bridge_are_no_standing_and_no_gait_event():
     """A bridge that repeats the last reading while the sensors are lost: all four channels frozen mid-flight
     read as standing still (SD->W, then W->SD at the next step), and the swing frozen mid-flexion made a

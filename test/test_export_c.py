@@ -149,6 +149,13 @@ def test_walking_off_the_stairs_as_the_stance_foot_leaves_is_the_same(lib):
     assert (int(Mode.STAIR_DESCENT), int(Mode.WALK), FEATURE_IDS["contra_hs"]) in {(t[1], t[2], t[4]) for t in trs}
 
 
+def test_an_insole_sticking_while_a_descent_waits_is_the_same(lib):
+    rec = list(sources.synthetic_population(1, seed=5000))[0]
+    bad = faults.stuck_insole(rec, "left", 32.9, 35.9)  # just after the right heel strike that meets W->SD
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "stuck while a W->SD waits")
+    assert any(t[2] == int(Mode.STAIR_DESCENT) and 32.85 < float.fromhex(t[5]) < 33.45 for t in trs)
+
+
 @pytest.mark.parametrize("course", ["stand:3,sit:5,stand:2,walk:4,stand:2", "sit:5,stand:2,walk:4,stand:2"])
 def test_a_stand_up_at_seat_off_is_the_same(lib, course):
     """The feet taking the weight off the seat (against the standing load, or the seated one before any

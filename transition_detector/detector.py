@@ -63,6 +63,9 @@ _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing 
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
 # trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
 _DEAD_TO_RISE_DEG = 2.0
+# ... and so is that thigh's rise while its insole has not moved for this long (an insole that sticks while the W->SD
+# waits is not named yet; a live foot's load moves all through a stance, and a contact switch's toe-off comes anyway)
+_STILL_LOAD_S = 0.1
 # a loaded insole that does not move while its thigh swings is stuck after this long (a loaded foot cannot swing; an
 # unloaded insole reads a constant 0 through every swing, so a zero one needs fault_window_s, longer than a swing)
 _LOADED_FAULT_S = 0.4
@@ -1050,19 +1053,20 @@ class Detector:
         ``descent_confirm_s`` (it leaves the upper step: the descent goes on, and this toe-off starts the
         first swing the descent assistance changes); after a stopping step both feet stay down and it lapses.
         A dead insole's toe-off is its thigh flexing ``_DEAD_TO_RISE_DEG`` above its angle at the heel
-        strike, at any time since then (after a stopping step the stance thigh stands still or extends)."""
+        strike, at any time since then (after a stopping step the stance thigh stands still or extends); so is
+        that of an insole whose load has not moved for ``_STILL_LOAD_S`` (stuck, not yet named)."""
         until, other, theta0, args = self._pend
         if self._mode is not Mode.WALK or t_s > until:
             self._pend = None
             return None
         if other.tf > self._pend_top:
             self._pend_top = other.tf  # the thigh's highest since the heel strike (the insole may die later)
-        if other.dead:
+        if (evl if other is self._left else evr) & _TO and not other.dead:
+            how = f"{other.name} toe-off"
+        elif other.dead or t_s - other.t_anchor >= _STILL_LOAD_S:
             if self._pend_top - theta0 < _DEAD_TO_RISE_DEG * self._scale:
                 return None
-            how = f"{other.name} thigh leaving its stance (insole dead)"
-        elif (evl if other is self._left else evr) & _TO:
-            how = f"{other.name} toe-off"
+            how = f"{other.name} thigh leaving its stance (insole {'dead' if other.dead else 'not moving'})"
         else:
             return None
         self._pend = None

@@ -575,6 +575,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
+#define TD_STILL_LOAD_S 0.1 /* detector._STILL_LOAD_S */
 #define TD_LOADED_FAULT_S 0.4 /* detector._LOADED_FAULT_S */
 #define TD_STANDING_SPLIT_DEG 10.0 /* detector._STANDING_SPLIT_DEG */
 #define TD_STAIR_STOP_S 0.2 /* detector._STAIR_STOP_S */
@@ -802,7 +803,8 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
     }
     if (o->tf > s->pend_top)
         s->pend_top = o->tf;
-    if (o->dead ? s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale : (evo & TD_TO) != 0) {
+    if (((evo & TD_TO) && !o->dead) ||
+        ((o->dead || t - o->t_anchor >= TD_STILL_LOAD_S) && s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale)) {
         s->pend_leg = -1;
         return td_fire(s, t, TD_STAIR_DESCENT, leg, s->pend_feature, s->pend_x, s->pend_thr, out);
     }
