@@ -23,7 +23,8 @@ FAULT_KEYS = {"dataset", "kind", "recordings", "instances", "labelled", "detecte
               "added_transitions", "lost_transitions", "reporting", "reported", "latencies_s",
               "latency_median_s", "latency_max_s", "clear_median_s", "already_active", "cleared", "fault_reports",
               "clean_fault_reports", "fault_counts", "rejected", "scenarios", "steady_accuracy_clean_pct",
-              "steady_accuracy_pct", "false_by_transition"}
+              "steady_accuracy_pct", "false_by_transition", "step_latencies_s", "step_latency_median_s",
+              "step_latency_max_s"}
 
 
 @pytest.fixture(scope="module")
@@ -160,6 +161,23 @@ def test_fault_report_latency_is_measured_from_the_fault_start(recs):
     assert zero["already_active"] == 0 and zero["cleared"] == 2 and zero["clear_median_s"] <= 2 * dt
     assert sum(zero["fault_counts"].values()) == 2 and zero["clean_fault_reports"] == {}
     assert stuck["reported"] == 0 and stuck["latencies_s"] == [None, None] and stuck["latency_median_s"] is None
+    # counted from the first toe-off at or after the start: never longer, never negative
+    for lat, step in zip(zero["latencies_s"], zero["step_latencies_s"]):
+        assert step is None or 0.0 <= step <= lat
+    assert stuck["step_latencies_s"] == [None, None]  # never reported
+
+
+def test_the_first_step_after_a_fault_start_is_the_first_toe_off_of_either_foot():
+    rec = simulate("stand:2,walk:6,stand:2", Subject(name="s", rate_hz=100.0), seed=4)
+    t = np.asarray(rec.t_s)
+    offs = sorted(float(t[i]) for load in (rec.load_left_n, rec.load_right_n)
+                  for i in F.contact_edges(t, np.asarray(load), F.contact_threshold(np.asarray(load)))[1])
+    assert offs and offs[0] > 1.5  # the wearer stands first
+    assert R._first_step(rec, 0.0, t[-1]) == offs[0]  # a fault from the start shows at the first step
+    mid = 0.5 * (offs[2] + offs[3])
+    assert R._first_step(rec, mid, t[-1]) == offs[3]
+    assert R._first_step(rec, offs[-1] + 0.01, t[-1]) is None  # standing to the end: never observable
+    assert R._first_step(rec, 0.0, offs[0] - 0.01) is None  # ended before the first step
 
 
 def test_harness_works_without_fault_reporting(recs, cfg):

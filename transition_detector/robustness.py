@@ -451,6 +451,7 @@ class _FaultTally:
     added: list = field(default_factory=list)
     lost: list = field(default_factory=list)
     latencies: list = field(default_factory=list)
+    step_latencies: list = field(default_factory=list)  # from the first step at or after the start (None: none)
     clears: list = field(default_factory=list)
     scenarios: list = field(default_factory=list)
     already_active: int = 0
@@ -486,13 +487,16 @@ def _tally_faulted_replay(tally: _FaultTally, rec: Recording, bad: Recording, ru
     _add(tally.counts, run.fault_counts)
     _add(tally.rejected, run.rejected)
     new = bad.meta["faults"][len(rec.meta.get("faults", [])):]
-    _tally_report_latencies(tally, run, bad, new)
+    _tally_report_latencies(tally, run, bad, new, rec)
     tally.scenarios += [_scenario(rec, e) for e in new]
 
 
-def _tally_report_latencies(tally: _FaultTally, run: _Run, bad: Recording, new: list[dict]) -> None:
+def _tally_report_latencies(tally: _FaultTally, run: _Run, bad: Recording, new: list[dict],
+                            rec: Recording) -> None:
     """Count the instances of the ``new`` fault entries and, when the detector
-    reports faults, each instance's report latency and clearing time."""
+    reports faults, each instance's report latency and clearing time.  For an insole fault also the latency
+    after the first step at or after its start (:func:`_first_step`): before it, a still foot's insole reads
+    what a stuck or dead one reads."""
     spans = [(e, s, en) for e in new for s, en in F.fault_instances(e)]
     tally.instances += len(spans)
     if not run.reporting:
@@ -501,9 +505,26 @@ def _tally_report_latencies(tally: _FaultTally, run: _Run, bad: Recording, new: 
         bound = spans[k + 1][1] if k + 1 < len(spans) else math.inf
         la, cl, pre = _latency(run.log, bad.t_s, expected_fault_name(e), s, en, bound)
         tally.latencies.append(_num(la))
+        if e["kind"] in ("stuck_insole", "zero_insole"):
+            step = _first_step(rec, s, en)
+            tally.step_latencies.append(None if la is None or step is None else _num(max(0.0, s + la - step)))
         tally.already_active += bool(pre)
         if cl is not None:
             tally.clears.append(cl)
+
+
+def _first_step(rec: Recording, start: float, end: float) -> float | None:
+    """The first toe-off of either foot in the clean ``rec`` at or after ``start`` and before ``end`` (None: the
+    wearer did not step), from its loads at :func:`~transition_detector.faults.contact_threshold`."""
+    t = np.asarray(rec.t_s, dtype=float)
+    first = math.inf
+    for load in (rec.load_left_n, rec.load_right_n):
+        load = np.asarray(load, dtype=float)
+        _, offs = F.contact_edges(t, load, F.contact_threshold(load))
+        later = offs[t[offs] >= start] if len(offs) else offs
+        if len(later) and t[later[0]] < min(first, end):
+            first = float(t[later[0]])
+    return None if first == math.inf else first
 
 
 def _scenario(rec: Recording, e: dict) -> dict:
@@ -519,6 +540,7 @@ def _fault_row(ds: str, kind: str, n_recordings: int, tally: _FaultTally, clean_
     sc, cs = _score_row(merge_scores(tally.scores)), _score_row(merge_scores(tally.clean_scores))
     lat, clears, reporting = tally.latencies, tally.clears, tally.reporting
     got = [x for x in lat if x is not None]
+    steps = [x for x in tally.step_latencies if x is not None]
     return {
         "dataset": ds,
         "kind": kind,
@@ -544,6 +566,9 @@ def _fault_row(ds: str, kind: str, n_recordings: int, tally: _FaultTally, clean_
         "latencies_s": lat if reporting else None,
         "latency_median_s": _num(statistics.median(got)) if reporting and got else None,
         "latency_max_s": _num(max(got)) if reporting and got else None,
+        "step_latencies_s": tally.step_latencies if reporting and tally.step_latencies else None,
+        "step_latency_median_s": _num(statistics.median(steps)) if reporting and steps else None,
+        "step_latency_max_s": _num(max(steps)) if reporting and steps else None,
         "already_active": tally.already_active if reporting else None,
         "cleared": len(clears) if reporting else None,
         "clear_median_s": _num(statistics.median(clears)) if reporting and clears else None,
@@ -581,7 +606,10 @@ def fault_table(
     ``reported`` (instances whose :func:`expected_fault_name` became active
     at or after the fault's start and before the next instance's start),
     ``latencies_s`` per instance (None = never), ``latency_median_s``,
-    ``latency_max_s``, ``already_active`` (instances whose name was already
+    ``latency_max_s``, for insole faults ``step_latencies_s`` / ``step_latency_median_s`` /
+    ``step_latency_max_s`` (the same, counted from the wearer's first toe-off at or after the start: a fault
+    that begins under a seated or standing wearer cannot show before a foot leaves the ground; None where the
+    wearer did not step before it ended), ``already_active`` (instances whose name was already
     active when they started: latency 0, e.g. a latched report),
     ``cleared`` and ``clear_median_s`` (instances whose name went inactive
     after the fault ended, and the median time it took), ``fault_reports`` (activations per name in the
@@ -615,23 +643,25 @@ def fault_markdown(rows: Sequence[dict], max_listed: int = 12) -> str:
     """The fault rows as a markdown table, then the added transitions."""
     head = ["data set", "fault", "rec", "instances", "acc % clean \u2192 faulted", "false clean \u2192 faulted",
             "added", "lost", "steady acc % clean \u2192 faulted", "reported (already active)",
-            "latency median / max s", "cleared (median s)",
+            "latency median / max s", "after the first step: median / max s", "cleared (median s)",
             "names reported (faulted)", "false alarms (clean)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     for r in rows:
         if r["reporting"]:
             rep = f"{r['reported']}/{r['instances']} ({r['already_active']})"
             latency = f"{_fmt(r['latency_median_s'], 3)} / {_fmt(r['latency_max_s'], 3)}"
+            stepped = (f"{_fmt(r['step_latency_median_s'], 3)} / {_fmt(r['step_latency_max_s'], 3)}"
+                       if r.get("step_latencies_s") else "-")
             cleared = f"{r['cleared']} ({_fmt(r['clear_median_s'], 3)})"
             alarms = ", ".join(f"{k} {v}" for k, v in (r["clean_fault_reports"] or {}).items()) or "0"
             names = ", ".join(f"{k} {v}" for k, v in sorted((r["fault_reports"] or {}).items())) or "-"
         else:
-            rep, latency, cleared, alarms, names = "n/a", "n/a", "n/a", "n/a", "n/a"
+            rep, latency, stepped, cleared, alarms, names = "n/a", "n/a", "n/a", "n/a", "n/a", "n/a"
         cells = [r["dataset"], r["kind"], str(r["recordings"]), str(r["instances"]),
                  f"{_fmt(r['accuracy_clean_pct'])} \u2192 {_fmt(r['accuracy_pct'])}",
                  f"{r['false_clean']} \u2192 {r['false']}", str(r["added"]), str(r["lost"]),
                  f"{_fmt(r['steady_accuracy_clean_pct'], 2)} \u2192 {_fmt(r['steady_accuracy_pct'], 2)}",
-                 rep, latency, cleared, names, alarms]
+                 rep, latency, stepped, cleared, names, alarms]
         lines.append("| " + " | ".join(cells) + " |")
     if not all(r["reporting"] for r in rows):
         lines.append("")
