@@ -22,3 +22,35 @@ def camargo_trials():
     if not (CAMARGO / "ik").is_dir():
         return []
     return sorted((CAMARGO / "ik").glob("*.mat"))
+
+
+def keyed_rows(t0, rate, keys, sway=True):
+    """Rows ``(t, thigh_l, thigh_r, load_l, load_r)`` from ``t0`` at ``rate``, interpolating ``keys``: a list of
+    ``(t from t0, thigh_l, thigh_r, load_l, load_r)``; a loaded reading sways by 1 N (a live insole)."""
+    import numpy as np
+
+    kt = [k[0] for k in keys]
+    rows = []
+    for k in range(int(round(kt[-1] * rate))):
+        u = k / rate
+        thl, thr, ll, lr = (float(np.interp(u, kt, [key[j] for key in keys])) for j in range(1, 5))
+        rows.append((t0 + u, thl, thr, ll + (k % 2 if sway and ll > 0 else 0), lr))
+    return rows
+
+
+def step_to_descent_rows(rate=200.0):
+    """Quiet standing at 0 / 0 deg (the standing angles), then two steps of a step-to descent: the right foot steps
+    down (its thigh peaks at 24 deg and lands at 5, the left still flexed 15 deg on the upper step), the left
+    follows to the same step and both stand upright for a pause (0.45 s, then 1.5 s) before the next step."""
+    rows = keyed_rows(0.0, rate, [(0.0, 0.0, 0.0, 350.0, 350.0), (1.0, 0.0, 0.0, 350.0, 350.0)])
+    t = 1.0
+    for pause in (0.45, 1.5):
+        step = [(0.0, 0.0, 0.0, 350.0, 350.0), (0.02, 0.0, 0.0, 700.0, 0.0),  # right toe-off
+                (0.25, 6.0, 24.0, 700.0, 0.0), (0.42, 15.0, 5.0, 700.0, 0.0),  # right swings down, lands
+                (0.45, 15.0, 5.0, 450.0, 250.0), (0.6, 17.0, 5.0, 20.0, 650.0),  # weight onto it, left toe-off
+                (0.62, 17.0, 5.0, 0.0, 700.0), (0.8, 13.0, 4.0, 0.0, 700.0), (1.0, 3.0, 3.0, 0.0, 700.0),
+                (1.02, 3.0, 3.0, 200.0, 500.0), (1.3, 0.0, 0.0, 350.0, 350.0),  # left lands beside, both settle
+                (1.3 + pause, 0.0, 0.0, 350.0, 350.0)]
+        rows += keyed_rows(t, rate, step)
+        t += step[-1][0]
+    return rows

@@ -253,6 +253,28 @@ def test_an_insole_that_sticks_while_a_descent_waits_for_its_toe_off_still_confi
     assert checked >= 4
 
 
+def test_a_wearer_who_goes_on_down_after_standing_upright_on_a_step_is_left_to_quiet_standing():
+    """Step-to stairs (both feet on each step, a pause between): the stair stop ended the descent at every pause
+    and the next step began it again (helper probe: 118 -> 349 false transitions).  A descent that resumes within
+    2 s of such a stop shows a step-to wearer: from then on only quiet standing (0.5 s) ends a stair mode."""
+    from conftest import step_to_descent_rows
+
+    det = Detector.from_yaml()
+    got = []
+    for row in step_to_descent_rows():
+        tr = det.update(*row)
+        if tr is not None:
+            got.append((tr, det.mode_reason))
+    kinds = [(tr.source, tr.target, tr.feature) for tr, _ in got]
+    sd, w = Mode.STAIR_DESCENT, Mode.WALK
+    assert kinds == [(w, sd, "icf2"), (sd, w, "standing_s"), (w, sd, "icf2"), (sd, w, "standing_s")], got
+    assert "upright" in got[1][1] and got[1][0].threshold == 0.2  # the first pause: the stop (0.2 s)
+    assert "quiet standing" in got[3][1] and got[3][0].value >= 0.5  # after going on down: quiet standing only
+    assert det._step_to
+    det.reset()  # a new wearer: the stop again
+    assert not det._step_to
+
+
 def test_readings_held_by_a_bridge_are_no_standing_and_no_gait_event():
     """A bridge that repeats the last reading while the sensors are lost: all four channels frozen mid-flight
     read as standing still (SD->W, then W->SD at the next step), and the swing frozen mid-flexion made a

@@ -376,3 +376,11 @@ def test_the_clock_step_tolerance_is_the_cores(tmp_path):
 
     c_path, _ = export_c(None, tmp_path)
     assert f"#define TD_CLOCK_BACK_S {CLOCK_BACK_S!r} " in c_path.read_text()
+
+
+def test_a_step_to_wearer_is_left_to_quiet_standing_the_same(lib):
+    from conftest import step_to_descent_rows
+
+    trs = _assert_same(step_to_descent_rows(), Detector.from_yaml(), CDetector(lib), "step-to descent")
+    ends = [t for t in trs if t[4] == FEATURE_IDS["standing_s"]]
+    assert [t[7] for t in ends] == [_bits(0.2), _bits(0.5)]  # the stop, then quiet standing only

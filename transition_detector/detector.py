@@ -86,6 +86,11 @@ _SEATED_LOAD_FRAC = 0.6
 # synthetic and independent generator; a stop reaches it 0.4-0.8 s before standing_hold_s of quiet standing would end)
 _STAIR_STOP_S = 0.2
 _STAIR_STOP_BAND_DEG = 8.0
+# ... but a wearer who climbs step-to (both feet on each step, a pause between) stands so on every step: a stair mode
+# that resumes within _STEP_TO_S of such a stop shows it, and from then on (until reset) only quiet standing
+# (standing_hold_s) ends a stair mode for this wearer (helper probe, step-to stairs with 0.1-0.8 s pauses: the stop
+# alone made 118 -> 349 false transitions, one pair per step)
+_STEP_TO_S = 2.0
 _STANDING_SPLIT_DEG = 10.0  # standing, the thighs are within this of each other (on a stair they are 25-35 apart)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
@@ -451,6 +456,9 @@ class Detector:
         self._started = False
         self._quiet_since = _INF
         self._upright_since = _INF
+        self._stop_t = -_INF  # the last stair mode ended by standing upright (_STAIR_STOP_S), and which mode it was
+        self._stop_from = Mode.WALK
+        self._step_to = False  # this wearer paused so on the stairs and went on (_STEP_TO_S): no more such stops
         self._seat_since = _INF
         self._t_last = -math.inf
         # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
@@ -855,6 +863,8 @@ class Detector:
               reason: str) -> Transition:
         """Go to ``target`` now: the rules of that mode, a transition counted, ``reason`` reported."""
         source = self._mode
+        if target is self._stop_from and t_s - self._stop_t <= _STEP_TO_S:
+            self._step_to = True  # back on the stairs right after standing upright on them: a step-to wearer
         self._mode = target
         self._active = self._rules[target]
         self.transitions += 1
@@ -912,7 +922,7 @@ class Detector:
                     w = self._w_stand
                     self._w_stand = load if w != w else w + dt / (self._ref_tau + dt) * (load - w)
                 return True
-            return t_s - self._upright_since >= _STAIR_STOP_S
+            return t_s - self._upright_since >= _STAIR_STOP_S and not self._step_to
         else:
             self._quiet_since = _INF
             self._upright_since = _INF
@@ -998,6 +1008,8 @@ class Detector:
         if t_s - self._quiet_since >= self._quiet_hold:
             return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold,
                               "quiet standing")
+        self._stop_t = t_s
+        self._stop_from = self._mode
         return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._upright_since, _STAIR_STOP_S,
                           "standing upright (both thighs near their standing angles)")
 

@@ -494,6 +494,8 @@ typedef struct {
     int mode, initial_mode, stale, started, jump_n, ref_new; /* ref_new: no quiet standing seen yet */
     double t, fresh_from, quiet_since, upright_since, seat_since, t_last, dt_typ, spike_since, spike_t, spike_l, spike_r, jump_t, scale;
     int keep_mode; /* the restart was an angle step: keep the mode after it */
+    double stop_t; /* the last stair mode ended by standing upright, and which mode it was */
+    int stop_from, step_to; /* step_to: back on those stairs within TD_STEP_TO_S: no more such stops */
     double last_in[4], same_since; /* the last sample's readings, and since when they repeat */
     int held, moving_in; /* repeated for TD_FROZEN_S after a thigh moved into them: held by a bridge */
     double t_in; /* the last sample's stamp */
@@ -580,6 +582,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_STANDING_SPLIT_DEG 10.0 /* detector._STANDING_SPLIT_DEG */
 #define TD_STAIR_STOP_S 0.2 /* detector._STAIR_STOP_S */
 #define TD_STAIR_STOP_BAND_DEG 8.0 /* detector._STAIR_STOP_BAND_DEG */
+#define TD_STEP_TO_S 2.0 /* detector._STEP_TO_S */
 
 /* parameters */
 @PARAMS@
@@ -753,6 +756,8 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
 /* -- the machine ---------------------------------------------------------------- */
 static int td_fire(td_state *s, double t, int target, int leg, int feature, double x, double thr,
                    td_transition *out) {
+    if (target == s->stop_from && t - s->stop_t <= TD_STEP_TO_S)
+        s->step_to = 1; /* back on the stairs right after standing upright on them: a step-to wearer */
     out->source = s->mode;
     out->target = target;
     out->leg = leg;
@@ -908,7 +913,7 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
             }
             return 1;
         }
-        return t - s->upright_since >= TD_STAIR_STOP_S;
+        return t - s->upright_since >= TD_STAIR_STOP_S && !s->step_to;
     } else {
         s->quiet_since = INFINITY;
         s->upright_since = INFINITY;
@@ -1164,6 +1169,9 @@ void td_reset(td_state *s) {
     s->started = 0;
     s->quiet_since = INFINITY;
     s->upright_since = INFINITY;
+    s->stop_t = -INFINITY;
+    s->stop_from = TD_WALK;
+    s->step_to = 0;
     s->seat_since = INFINITY;
     s->t_last = -INFINITY;
     s->pend_leg = -1;
@@ -1348,9 +1356,13 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (lc && rc) {
         if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
             !s->stale && !s->held)
-            return t - s->quiet_since >= P_QUIET_HOLD
-                       ? td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out)
-                       : td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->upright_since, TD_STAIR_STOP_S, out);
+        {
+            if (t - s->quiet_since >= P_QUIET_HOLD)
+                return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out);
+            s->stop_t = t;
+            s->stop_from = s->mode;
+            return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->upright_since, TD_STAIR_STOP_S, out);
+        }
     } else {
         s->quiet_since = INFINITY;
         s->upright_since = INFINITY;
