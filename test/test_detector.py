@@ -256,7 +256,8 @@ def test_an_insole_that_sticks_while_a_descent_waits_for_its_toe_off_still_confi
 def test_a_wearer_who_goes_on_down_after_standing_upright_on_a_step_is_left_to_quiet_standing():
     """Step-to stairs (both feet on each step, a pause between): the stair stop ended the descent at every pause
     and the next step began it again (helper probe: 118 -> 349 false transitions).  A descent that resumes within
-    2 s of such a stop shows a step-to wearer: from then on only quiet standing (0.5 s) ends a stair mode."""
+    2 s of a stop by standing shows a step-to wearer: from then on only 1.5 s of quiet standing ends a stair mode
+    (0.5 s ended it at every pause of 0.6 s or more)."""
     from conftest import step_to_descent_rows
 
     det = Detector.from_yaml()
@@ -269,7 +270,7 @@ def test_a_wearer_who_goes_on_down_after_standing_upright_on_a_step_is_left_to_q
     sd, w = Mode.STAIR_DESCENT, Mode.WALK
     assert kinds == [(w, sd, "icf2"), (sd, w, "standing_s"), (w, sd, "icf2"), (sd, w, "standing_s")], got
     assert "upright" in got[1][1] and got[1][0].threshold == 0.2  # the first pause: the stop (0.2 s)
-    assert "quiet standing" in got[3][1] and got[3][0].value >= 0.5  # after going on down: quiet standing only
+    assert "step-to" in got[3][1] and got[3][0].value >= 1.5  # after going on down: quiet standing, 1.5 s
     assert det._step_to
     det.reset()  # a new wearer: the stop again
     assert not det._step_to

@@ -383,4 +383,4 @@ def test_a_step_to_wearer_is_left_to_quiet_standing_the_same(lib):
 
     trs = _assert_same(step_to_descent_rows(), Detector.from_yaml(), CDetector(lib), "step-to descent")
     ends = [t for t in trs if t[4] == FEATURE_IDS["standing_s"]]
-    assert [t[7] for t in ends] == [_bits(0.2), _bits(0.5)]  # the stop, then quiet standing only
+    assert [t[7] for t in ends] == [_bits(0.2), _bits(1.5)]  # the stop, then a step-to wearer's quiet standing

@@ -87,10 +87,12 @@ _SEATED_LOAD_FRAC = 0.6
 _STAIR_STOP_S = 0.2
 _STAIR_STOP_BAND_DEG = 8.0
 # ... but a wearer who climbs step-to (both feet on each step, a pause between) stands so on every step: a stair mode
-# that resumes within _STEP_TO_S of such a stop shows it, and from then on (until reset) only quiet standing
-# (standing_hold_s) ends a stair mode for this wearer (helper probe, step-to stairs with 0.1-0.8 s pauses: the stop
-# alone made 118 -> 349 false transitions, one pair per step)
+# that resumes within _STEP_TO_S of a stop by standing shows it, and from then on (until reset) only quiet standing
+# for _STEP_TO_HOLD_S ends a stair mode for this wearer (helper probe, step-to stairs with 0.1-0.8 s pauses: the stop
+# alone made 118 -> 349 false transitions, one pair per step; quiet standing alone, 0.5 s, made a pair per pause of
+# 0.6 s or more).  The cost: such a wearer's stop at the top or bottom is seen 1.5 s after they come to rest
 _STEP_TO_S = 2.0
+_STEP_TO_HOLD_S = 1.5
 _STANDING_SPLIT_DEG = 10.0  # standing, the thighs are within this of each other (on a stair they are 25-35 apart)
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
@@ -739,7 +741,9 @@ class Detector:
         if lc and rc:
             if self._quiet(t_s, dt, left, right, ll + lr) and self._mode in _STAIRS and self._ends_stairs \
                     and not self._stale and not self._held:
-                return self._standing_walk(t_s)
+                tr = self._standing_walk(t_s)
+                if tr is not None:
+                    return tr
         else:
             self._quiet_since = _INF
             self._upright_since = _INF
@@ -1003,13 +1007,19 @@ class Detector:
         x = 0.5 * (left.tf + right.tf)
         return Transition(source, target, t_s, "both", "posture", x, self._seated_above)
 
-    def _standing_walk(self, t_s: float) -> Transition:
-        """Standing still ends a stair mode (``standing_ends_stairs``)."""
+    def _standing_walk(self, t_s: float) -> Transition | None:
+        """Standing still ends a stair mode (``standing_ends_stairs``); for a step-to wearer only after
+        ``_STEP_TO_HOLD_S``."""
+        if self._step_to:
+            if t_s - self._quiet_since < _STEP_TO_HOLD_S:
+                return None
+            self._stop_t, self._stop_from = t_s, self._mode
+            return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, _STEP_TO_HOLD_S,
+                              "quiet standing (a step-to wearer)")
+        self._stop_t, self._stop_from = t_s, self._mode
         if t_s - self._quiet_since >= self._quiet_hold:
             return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold,
                               "quiet standing")
-        self._stop_t = t_s
-        self._stop_from = self._mode
         return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._upright_since, _STAIR_STOP_S,
                           "standing upright (both thighs near their standing angles)")
 

@@ -583,6 +583,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_STAIR_STOP_S 0.2 /* detector._STAIR_STOP_S */
 #define TD_STAIR_STOP_BAND_DEG 8.0 /* detector._STAIR_STOP_BAND_DEG */
 #define TD_STEP_TO_S 2.0 /* detector._STEP_TO_S */
+#define TD_STEP_TO_HOLD_S 1.5 /* detector._STEP_TO_HOLD_S */
 
 /* parameters */
 @PARAMS@
@@ -1357,11 +1358,20 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
             !s->stale && !s->held)
         {
-            if (t - s->quiet_since >= P_QUIET_HOLD)
-                return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out);
-            s->stop_t = t;
-            s->stop_from = s->mode;
-            return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->upright_since, TD_STAIR_STOP_S, out);
+            if (s->step_to) { /* a step-to wearer: quiet standing for TD_STEP_TO_HOLD_S only */
+                if (t - s->quiet_since >= TD_STEP_TO_HOLD_S) {
+                    s->stop_t = t;
+                    s->stop_from = s->mode;
+                    return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, TD_STEP_TO_HOLD_S,
+                                   out);
+                }
+            } else {
+                s->stop_t = t;
+                s->stop_from = s->mode;
+                if (t - s->quiet_since >= P_QUIET_HOLD)
+                    return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out);
+                return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->upright_since, TD_STAIR_STOP_S, out);
+            }
         }
     } else {
         s->quiet_since = INFINITY;
