@@ -472,6 +472,37 @@ def test_a_second_insole_failing_is_named_too():
     assert named["insole_left_stuck"] - t[i1] <= 2.0
 
 
+def test_an_insole_stuck_mid_stance_is_named_at_the_other_foots_heel_strike_and_a_constant_stance_is_not():
+    """A loaded insole that sticks mid-stance was named only when its own thigh had swung 20 deg (0.9-4.5 s after
+    the wearer's first step in the robustness run, when that step was a short stopping one).  Single support
+    moves a live foot's load by a tenth of the body weight or more: one that moved in this stance and then not
+    at all through the other foot's swing is stuck.  A stance read at one constant value (a contact switch, or a
+    load filled in from a kinematic contact, as the Camargo reader does between force plates) is not."""
+    rec = simulate("stand:2,walk:16,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
+    t = rec.t_s
+    left = rec.load_left_n.copy()
+    hs = int(np.flatnonzero((t > 9.0) & (left >= 40.0))[0])  # a left heel strike
+    i1 = int(np.flatnonzero((t > t[hs]) & (left > 300.0))[0])  # weight accepted: stuck loaded from here
+    assert rec.load_right_n[i1] >= 40.0  # before the right foot leaves
+    left[i1:] = left[i1]
+    right_to = t[int(np.flatnonzero((t > t[i1]) & (rec.load_right_n < 20.0))[0])]  # the right foot swings next
+    right_hs = t[int(np.flatnonzero((t > right_to + 0.1) & (rec.load_right_n >= 40.0))[0])]
+    named = {}
+    det = Detector.from_yaml()
+    for i, row in enumerate(_rec_like(rec, load_left_n=left).rows()):
+        det.update(*row)
+        for f in det.active_faults:
+            named.setdefault(f, t[i])
+    assert set(named) == {"insole_left_stuck"}, named
+    assert named["insole_left_stuck"] <= right_hs + 0.01, (named, right_hs)  # at the right heel strike
+    # contact switches: one constant value through every stance, never named
+    on = lambda x: np.where(x >= 40.0, 500.0, 0.0)  # noqa: E731
+    det = Detector.from_yaml()
+    for row in _rec_like(rec, load_left_n=on(rec.load_left_n), load_right_n=on(rec.load_right_n)).rows():
+        det.update(*row)
+        assert det.active_faults == (), row
+
+
 @pytest.mark.parametrize("course, how", [
     ("stand:3,sit:5,stand:2,walk:4,stand:2", "the feet carry the standing load"),
     ("sit:5,stand:2,walk:4,stand:2", "no standing seen yet"),

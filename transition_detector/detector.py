@@ -127,7 +127,7 @@ class _Leg:
         "name", "tf", "v", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag",
-        "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol",
+        "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -166,6 +166,7 @@ class _Leg:
         self.rise_armed = False
         self.anchor = load
         self.t_anchor = t
+        self.stance_moved = False  # this stance's load moved between two loaded readings (no contact switch's)
         self.thmin = theta
         self.thmax = 0.0
         self.dead = False  # the insole is stuck or zero: events from the thigh alone
@@ -181,6 +182,7 @@ class _Leg:
         self.dead = False
         self.contact = load >= self._on
         self.t_change = -math.inf if self.contact else t
+        self.stance_moved = False
         self.mhf_done = True
         self.fast = False
         self.theta_mhf = math.nan
@@ -242,6 +244,7 @@ class _Leg:
                     self.smin = tf
                 self.contact = True
                 self.t_change = t
+                self.stance_moved = False
         return ev | self._crossings(t, tf, theta, load)
 
     def _toe_off(self, t: float, tf: float) -> int:
@@ -294,6 +297,8 @@ class _Leg:
                 self.anchor = load  # the lowest unloaded reading names the fault (zero or stuck), not its start
         else:
             moved = load - anchor > self._tol or anchor - load > self._tol
+            if moved and load >= self._on:
+                self.stance_moved = True
         if moved:
             self.anchor = load
             self.t_anchor = t
@@ -824,7 +829,10 @@ class Detector:
 
     def _airborne_other(self, t_s: float, evl: int, evr: int) -> bool:
         """Walking has no flight phase: a heel strike whose other foot has read airborne since before this
-        foot's swing began shows that insole dead (named ``zero``/``stuck`` now, until its load moves).
+        foot's swing began shows that insole dead (named ``zero``/``stuck`` now, until its load moves); so does
+        one that read loaded but did not move by ``fault_load_tol_n`` all through this foot's swing, after it had
+        moved in that stance (single support moves a live foot's load by a tenth of the body weight or more; a
+        contact switch, or a load filled in at a constant value, reads one value through the whole stance).
         Only for a gait stride (this thigh moved ``_GAIT_STRIDE_DEG`` from stance to swing), not while
         seated, where a foot may rest off the floor while the other shifts, and not when both feet left
         the ground together (within ``_FLIGHT_LEAD_S``: a two-footed hop, a swing-through crutch step)."""
@@ -833,8 +841,10 @@ class Detector:
         named = False
         stride = _GAIT_STRIDE_DEG * self._scale
         for leg, other, ev in ((self._left, self._right, evl), (self._right, self._left, evr)):
-            if ev & _HS and not (other.contact or other.dead) and other.t_change < leg.t_swing - _FLIGHT_LEAD_S \
-                    and leg.rom >= stride:
+            if not (ev & _HS and leg.rom >= stride) or other.dead:
+                continue
+            if (other.t_change < leg.t_swing - _FLIGHT_LEAD_S if not other.contact
+                    else other.stance_moved and other.t_anchor < leg.t_swing):
                 other.t_flag = t_s
                 other.dead = True
                 named = True

@@ -487,6 +487,7 @@ typedef struct {
     double tf, v, t_change, t_swing, smax, smin, rom, theta_mhf, theta_hs, contra_hs;
     double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag;
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
+    int stance_moved; /* this stance's load moved between two loaded readings */
 } td_leg;
 
 typedef struct {
@@ -611,6 +612,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->rise_armed = 0;
     g->anchor = load;
     g->t_anchor = t;
+    g->stance_moved = 0;
     g->thmin = theta;
     g->thmax = 0.0;
     g->dead = 0;
@@ -624,6 +626,7 @@ static void leg_revive(td_leg *g, double t, double load) {
     g->dead = 0;
     g->contact = load >= P_ON;
     g->t_change = g->contact ? -INFINITY : t; /* back loaded: a stance of unknown start */
+    g->stance_moved = 0;
     g->mhf_done = 1;
     g->fast = 0;
     g->theta_mhf = NAN;
@@ -704,6 +707,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             }
             g->contact = 1;
             g->t_change = t;
+            g->stance_moved = 0;
         }
     }
     b = g->b;
@@ -740,6 +744,8 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             g->anchor = load;
     } else {
         moved = load - g->anchor > P_TOL || g->anchor - load > P_TOL;
+        if (moved && load >= P_ON)
+            g->stance_moved = 1;
     }
     if (moved) {
         g->anchor = load;
@@ -856,8 +862,10 @@ static double td_contra_left(const td_state *s, double t, const td_leg *o) {
 static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *g, td_leg *o) {
     if (s->mode == TD_SIT)
         return 0;
-    if ((ev & TD_HS) && !(o->contact || o->dead) && o->t_change < g->t_swing - TD_FLIGHT_LEAD_S &&
-        g->rom >= TD_GAIT_STRIDE_DEG * s->scale) {
+    if (!(ev & TD_HS) || !(g->rom >= TD_GAIT_STRIDE_DEG * s->scale) || o->dead)
+        return 0;
+    /* airborne since before this swing; or loaded, moved in that stance, then constant all through this swing */
+    if (!o->contact ? o->t_change < g->t_swing - TD_FLIGHT_LEAD_S : o->stance_moved && o->t_anchor < g->t_swing) {
         o->t_flag = t;
         o->dead = 1;
         return 1;
