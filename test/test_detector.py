@@ -167,6 +167,7 @@ def test_quiet_standing_ends_a_stair_mode_unless_disabled(mode):
         if tr is not None:
             got.append((k, tr))
     assert len(got) == 1 and got[0][1].target == Mode.WALK and got[0][1].value >= 0.5
+    assert det._stop_t == -math.inf  # feet on two steps: no stop a step-to wearer makes (helper-21)
     off = Detector.from_yaml(standing_ends_stairs=0.0)
     t = _stand(off, 40, 0.005)
     off.set_mode(mode)
@@ -274,6 +275,24 @@ def test_a_wearer_who_goes_on_down_after_standing_upright_on_a_step_is_left_to_q
     assert det._step_to
     det.reset()  # a new wearer: the stop again
     assert not det._step_to
+    # a stair mode given (set_mode) while the wearer stands is no stop of theirs: it is not undone at once,
+    # and its end marks nothing (helper-21: it made the climb after it a step-to wearer's)
+    rows = step_to_descent_rows()
+    for i, row in enumerate(rows[:200]):
+        if i == 100:
+            det.set_mode(Mode.STAIR_DESCENT)
+            t_set = row[0]
+        tr = det.update(*row)
+        if tr is not None:
+            assert tr.t_s - t_set >= 0.2 and det._stop_t == -math.inf
+    # a clock stepping back leaves no stamp of the old clock ahead of the new one
+    det.reset()
+    for row in rows[:600]:
+        det.update(*row)
+    assert det._stop_t > 0.0 and det._t_last > 0.0
+    for k, row in enumerate(rows[600:700]):
+        det.update(row[0] - 3.0, *row[1:])
+    assert det._stop_t == -math.inf and det._t_last == -math.inf
 
 
 def test_readings_held_by_a_bridge_are_no_standing_and_no_gait_event():
@@ -495,12 +514,16 @@ def test_an_insole_stuck_mid_stance_is_named_at_the_other_foots_heel_strike_and_
             named.setdefault(f, t[i])
     assert set(named) == {"insole_left_stuck"}, named
     assert named["insole_left_stuck"] <= right_hs + 0.01, (named, right_hs)  # at the right heel strike
-    # contact switches: one constant value through every stance, never named
+    # contact switches: one constant value through every stance; an insole that saturates: its ceiling through
+    # mid-stance (helper-21: 894 false reports in 6 subjects before the ceiling check).  Neither is named
     on = lambda x: np.where(x >= 40.0, 500.0, 0.0)  # noqa: E731
-    det = Detector.from_yaml()
-    for row in _rec_like(rec, load_left_n=on(rec.load_left_n), load_right_n=on(rec.load_right_n)).rows():
-        det.update(*row)
-        assert det.active_faults == (), row
+    cap = 0.7 * np.percentile(np.concatenate([rec.load_left_n, rec.load_right_n]), 99)
+    for ll, lr in ((on(rec.load_left_n), on(rec.load_right_n)),
+                   (np.minimum(rec.load_left_n, cap), np.minimum(rec.load_right_n, cap))):
+        det = Detector.from_yaml()
+        for row in _rec_like(rec, load_left_n=ll, load_right_n=lr).rows():
+            det.update(*row)
+            assert det.active_faults == (), row
 
 
 @pytest.mark.parametrize("course, how", [

@@ -127,7 +127,7 @@ class _Leg:
         "name", "tf", "v", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag",
-        "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved",
+        "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -167,6 +167,7 @@ class _Leg:
         self.anchor = load
         self.t_anchor = t
         self.stance_moved = False  # this stance's load moved between two loaded readings (no contact switch's)
+        self.lmax = load  # the largest load read since the restart (an insole that saturates reads its ceiling)
         self.thmin = theta
         self.thmax = 0.0
         self.dead = False  # the insole is stuck or zero: events from the thigh alone
@@ -186,6 +187,7 @@ class _Leg:
         self.mhf_done = True
         self.fast = False
         self.theta_mhf = math.nan
+        self.theta_to = math.nan  # its last toe-off was before the fault
         self.smax = self.smin = self.tf
 
     def step(self, t: float, theta: float, load: float, a: float, inv_dt: float) -> int:
@@ -291,6 +293,8 @@ class _Leg:
         # (an unloaded insole lives by a contact, so noise in swing or on a dead line is not life; a loaded one by a
         # change of fault_load_tol_n: a sit-down moves loaded feet by only ~10 %, so no wider band is safe)
         anchor = self.anchor
+        if load > self.lmax:
+            self.lmax = load
         if anchor < self._on:
             moved = load >= self._on
             if load < anchor:
@@ -466,6 +470,7 @@ class Detector:
         self._stop_t = -_INF  # the last stair mode ended by standing upright (_STAIR_STOP_S), and which mode it was
         self._stop_from = Mode.WALK
         self._step_to = False  # this wearer paused so on the stairs and went on (_STEP_TO_S): no more such stops
+        self._stair_own = False  # the stair mode now was detected (entered by _fire), not given
         self._seat_since = _INF
         self._t_last = -math.inf
         # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
@@ -525,6 +530,9 @@ class Detector:
         self._active = self._rules[self._mode]
         self._pend = None
         self._started = True  # an explicit mode is not overridden by the start-up posture
+        self._quiet_since = self._upright_since = _INF  # a standing under way does not undo it at once
+        self._stop_t = -_INF
+        self._stair_own = False  # a stair mode given, not detected: its stop says nothing of the wearer
         self.mode_reason = "set_mode"
 
     def set_event_sink(self, sink: EventSink | None) -> None:
@@ -844,7 +852,8 @@ class Detector:
             if not (ev & _HS and leg.rom >= stride) or other.dead:
                 continue
             if (other.t_change < leg.t_swing - _FLIGHT_LEAD_S if not other.contact
-                    else other.stance_moved and other.t_anchor < leg.t_swing):
+                    else other.stance_moved and other.t_anchor < leg.t_swing
+                    and other.anchor < other.lmax - other._tol):  # (not at its ceiling: a saturating insole)
                 other.t_flag = t_s
                 other.dead = True
                 named = True
@@ -877,8 +886,9 @@ class Detector:
               reason: str) -> Transition:
         """Go to ``target`` now: the rules of that mode, a transition counted, ``reason`` reported."""
         source = self._mode
-        if target is self._stop_from and t_s - self._stop_t <= _STEP_TO_S:
+        if target is self._stop_from and 0.0 <= t_s - self._stop_t <= _STEP_TO_S:
             self._step_to = True  # back on the stairs right after standing upright on them: a step-to wearer
+        self._stair_own = target in _STAIRS
         self._mode = target
         self._active = self._rules[target]
         self.transitions += 1
@@ -1019,14 +1029,17 @@ class Detector:
 
     def _standing_walk(self, t_s: float) -> Transition | None:
         """Standing still ends a stair mode (``standing_ends_stairs``); for a step-to wearer only after
-        ``_STEP_TO_HOLD_S``."""
+        ``_STEP_TO_HOLD_S`` (or ``standing_hold_s``, if longer).  A stop standing upright (both feet on one
+        level) in a stair mode the detector found is remembered: the stairs resuming soon after it show step-to."""
         if self._step_to:
-            if t_s - self._quiet_since < _STEP_TO_HOLD_S:
+            hold = self._quiet_hold if self._quiet_hold > _STEP_TO_HOLD_S else _STEP_TO_HOLD_S
+            if t_s - self._quiet_since < hold:
                 return None
+        if self._stair_own and self._upright_since != _INF:
             self._stop_t, self._stop_from = t_s, self._mode
-            return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, _STEP_TO_HOLD_S,
+        if self._step_to:
+            return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, hold,
                               "quiet standing (a step-to wearer)")
-        self._stop_t, self._stop_from = t_s, self._mode
         if t_s - self._quiet_since >= self._quiet_hold:
             return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold,
                               "quiet standing")
@@ -1237,6 +1250,8 @@ class Detector:
                 self._jump_t = math.nan
                 self._jump_n = 0
                 self._t = -math.inf
+                self._t_last = -math.inf  # stamps of the old clock: no step "since" them, no stop "just before"
+                self._stop_t = -_INF
                 return True
             self.rejected["time_jump"] += 1
             return False

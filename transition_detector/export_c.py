@@ -488,6 +488,7 @@ typedef struct {
     double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag;
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
     int stance_moved; /* this stance's load moved between two loaded readings */
+    double lmax; /* the largest load read since the restart */
 } td_leg;
 
 typedef struct {
@@ -497,6 +498,7 @@ typedef struct {
     int keep_mode; /* the restart was an angle step: keep the mode after it */
     double stop_t; /* the last stair mode ended by standing upright, and which mode it was */
     int stop_from, step_to; /* step_to: back on those stairs within TD_STEP_TO_S: no more such stops */
+    int stair_own; /* the stair mode now was detected (entered by td_fire), not given */
     double last_in[4], same_since; /* the last sample's readings, and since when they repeat */
     int held, moving_in; /* repeated for TD_FROZEN_S after a thigh moved into them: held by a bridge */
     double t_in; /* the last sample's stamp */
@@ -613,6 +615,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->anchor = load;
     g->t_anchor = t;
     g->stance_moved = 0;
+    g->lmax = load;
     g->thmin = theta;
     g->thmax = 0.0;
     g->dead = 0;
@@ -630,6 +633,7 @@ static void leg_revive(td_leg *g, double t, double load) {
     g->mhf_done = 1;
     g->fast = 0;
     g->theta_mhf = NAN;
+    g->theta_to = NAN; /* its last toe-off was before the fault */
     g->smax = g->smin = g->tf;
 }
 
@@ -738,6 +742,8 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         g->rise_armed = P_RISE > 0.0;
     }
     /* insole liveness: an unloaded insole lives by a contact, a loaded one by a change of P_TOL */
+    if (load > g->lmax)
+        g->lmax = load;
     if (g->anchor < P_ON) {
         moved = load >= P_ON;
         if (load < g->anchor)
@@ -763,8 +769,9 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
 /* -- the machine ---------------------------------------------------------------- */
 static int td_fire(td_state *s, double t, int target, int leg, int feature, double x, double thr,
                    td_transition *out) {
-    if (target == s->stop_from && t - s->stop_t <= TD_STEP_TO_S)
+    if (target == s->stop_from && 0.0 <= t - s->stop_t && t - s->stop_t <= TD_STEP_TO_S)
         s->step_to = 1; /* back on the stairs right after standing upright on them: a step-to wearer */
+    s->stair_own = target == TD_STAIR_ASCENT || target == TD_STAIR_DESCENT;
     out->source = s->mode;
     out->target = target;
     out->leg = leg;
@@ -865,7 +872,8 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
     if (!(ev & TD_HS) || !(g->rom >= TD_GAIT_STRIDE_DEG * s->scale) || o->dead)
         return 0;
     /* airborne since before this swing; or loaded, moved in that stance, then constant all through this swing */
-    if (!o->contact ? o->t_change < g->t_swing - TD_FLIGHT_LEAD_S : o->stance_moved && o->t_anchor < g->t_swing) {
+    if (!o->contact ? o->t_change < g->t_swing - TD_FLIGHT_LEAD_S
+                    : o->stance_moved && o->t_anchor < g->t_swing && o->anchor < o->lmax - P_TOL) {
         o->t_flag = t;
         o->dead = 1;
         return 1;
@@ -1148,6 +1156,8 @@ static int td_time_fault(td_state *s, double t) {
             s->jump_t = NAN;
             s->jump_n = 0;
             s->t = -INFINITY;
+            s->t_last = -INFINITY; /* stamps of the old clock */
+            s->stop_t = -INFINITY;
             return 1;
         }
         s->rejected[TD_R_TIME_JUMP]++;
@@ -1181,6 +1191,7 @@ void td_reset(td_state *s) {
     s->stop_t = -INFINITY;
     s->stop_from = TD_WALK;
     s->step_to = 0;
+    s->stair_own = 0;
     s->seat_since = INFINITY;
     s->t_last = -INFINITY;
     s->pend_leg = -1;
@@ -1366,16 +1377,14 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
             !s->stale && !s->held)
         {
-            if (s->step_to) { /* a step-to wearer: quiet standing for TD_STEP_TO_HOLD_S only */
-                if (t - s->quiet_since >= TD_STEP_TO_HOLD_S) {
+            double hold = P_QUIET_HOLD > TD_STEP_TO_HOLD_S ? P_QUIET_HOLD : TD_STEP_TO_HOLD_S;
+            if (!s->step_to || t - s->quiet_since >= hold) {
+                if (s->stair_own && s->upright_since != INFINITY) {
                     s->stop_t = t;
                     s->stop_from = s->mode;
-                    return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, TD_STEP_TO_HOLD_S,
-                                   out);
                 }
-            } else {
-                s->stop_t = t;
-                s->stop_from = s->mode;
+                if (s->step_to) /* a step-to wearer: quiet standing for hold only */
+                    return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, hold, out);
                 if (t - s->quiet_since >= P_QUIET_HOLD)
                     return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out);
                 return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->upright_since, TD_STAIR_STOP_S, out);
@@ -1444,6 +1453,9 @@ void td_set_mode(td_state *s, int mode) {
         s->mode = mode;
         s->pend_leg = -1;
         s->started = 1;
+        s->quiet_since = s->upright_since = INFINITY; /* a standing under way does not undo it at once */
+        s->stop_t = -INFINITY;
+        s->stair_own = 0; /* a stair mode given, not detected */
     }
 }
 
