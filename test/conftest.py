@@ -54,3 +54,19 @@ def step_to_descent_rows(rate=200.0):
         rows += keyed_rows(t, rate, step)
         t += step[-1][0]
     return rows
+
+
+def stuck_mid_stance():
+    """A 200 Hz walk whose left insole sticks at the first left stance after 9 s, once it has taken the weight and
+    before the right foot leaves: ``(recording, left loads with the fault, index of the first stuck sample)``."""
+    import numpy as np
+
+    from transition_detector.synth import Subject, simulate
+
+    rec = simulate("stand:2,walk:16,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
+    t = rec.t_s
+    left = rec.load_left_n.copy()
+    hs = int(np.flatnonzero((t > 9.0) & (left >= 40.0))[0])  # a left heel strike
+    i1 = int(np.flatnonzero((t > t[hs]) & (left > 300.0))[0])  # weight accepted: stuck loaded from here
+    left[i1:] = left[i1]
+    return rec, left, i1

@@ -181,6 +181,8 @@ def test_a_stop_at_the_bottom_of_the_stairs_ends_the_descent_once_both_thighs_st
     steps down beside it and both settle to standing.  No heel strike shows a level step (the trailing thigh never
     trails behind), so quiet standing (0.5 s) used to end the descent 1.5-2.1 s after the label; on a flight
     both thighs never stand near their standing angles together.  Now: 0.2 s after they do."""
+    from conftest import keyed_rows
+
     dt = 1.0 / rate
     det = Detector.from_yaml()
     t = 0.0
@@ -193,14 +195,11 @@ def test_a_stop_at_the_bottom_of_the_stairs_ends_the_descent_once_both_thighs_st
     keys = [(0.0, 15.0, 7.0, 450.0, 250.0), (0.15, 17.0, 6.0, 20.0, 650.0), (0.3, 13.0, 4.0, 0.0, 700.0),
             (0.5, 3.0, 3.0, 0.0, 700.0), (0.52, 3.0, 3.0, 200.0, 500.0), (0.95, 0.0, 0.0, 350.0, 350.0),
             (2.5, 0.0, 0.0, 350.0, 350.0)]
-    kt = [k[0] for k in keys]
     got = []
-    for k in range(int(2.5 * rate)):
-        u = k * dt
-        row = [float(np.interp(u, kt, [key[j] for key in keys])) for j in range(1, 5)]
-        tr = det.update(t + u, row[0], row[1], row[2] + k % 2, row[3])
+    for row in keyed_rows(t, rate, keys):
+        tr = det.update(*row)
         if tr is not None:
-            got.append((u, tr))
+            got.append((row[0] - t, tr))
     assert [(tr.source, tr.target) for _, tr in got] == [(Mode.STAIR_DESCENT, Mode.WALK)]
     u, tr = got[0]
     assert tr.feature == "standing_s" and "upright" in det.mode_reason
@@ -497,13 +496,11 @@ def test_an_insole_stuck_mid_stance_is_named_at_the_other_foots_heel_strike_and_
     moves a live foot's load by a tenth of the body weight or more: one that moved in this stance and then not
     at all through the other foot's swing is stuck.  A stance read at one constant value (a contact switch, or a
     load filled in from a kinematic contact, as the Camargo reader does between force plates) is not."""
-    rec = simulate("stand:2,walk:16,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
+    from conftest import stuck_mid_stance
+
+    rec, left, i1 = stuck_mid_stance()
     t = rec.t_s
-    left = rec.load_left_n.copy()
-    hs = int(np.flatnonzero((t > 9.0) & (left >= 40.0))[0])  # a left heel strike
-    i1 = int(np.flatnonzero((t > t[hs]) & (left > 300.0))[0])  # weight accepted: stuck loaded from here
     assert rec.load_right_n[i1] >= 40.0  # before the right foot leaves
-    left[i1:] = left[i1]
     right_to = t[int(np.flatnonzero((t > t[i1]) & (rec.load_right_n < 20.0))[0])]  # the right foot swings next
     right_hs = t[int(np.flatnonzero((t > right_to + 0.1) & (rec.load_right_n >= 40.0))[0])]
     named = {}

@@ -387,11 +387,10 @@ def test_a_step_to_wearer_is_left_to_quiet_standing_the_same(lib):
 
 
 def test_an_insole_stuck_mid_stance_is_named_at_the_other_heel_strike_the_same(lib):
-    rec = synth.simulate("stand:2,walk:16,stand:2", synth.Subject(name="d", rate_hz=200.0), seed=6)
-    t, left = rec.t_s, rec.load_left_n.copy()
-    hs = int(np.flatnonzero((t > 9.0) & (left >= 40.0))[0])
-    i1 = int(np.flatnonzero((t > t[hs]) & (left > 300.0))[0])
-    left[i1:] = left[i1]
-    rows = [tuple(map(float, r)) for r in zip(t, rec.thigh_left_deg, rec.thigh_right_deg, left, rec.load_right_n)]
+    from conftest import stuck_mid_stance
+
+    rec, left, _ = stuck_mid_stance()
+    rows = [tuple(map(float, r)) for r in zip(rec.t_s, rec.thigh_left_deg, rec.thigh_right_deg, left,
+                                              rec.load_right_n)]
     _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stuck mid-stance")
     assert DEAD[-1]  # the thigh-only path ran

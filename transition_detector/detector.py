@@ -1035,16 +1035,15 @@ class Detector:
             hold = self._quiet_hold if self._quiet_hold > _STEP_TO_HOLD_S else _STEP_TO_HOLD_S
             if t_s - self._quiet_since < hold:
                 return None
+            x, cut, why = t_s - self._quiet_since, hold, "quiet standing (a step-to wearer)"
+        elif t_s - self._quiet_since >= self._quiet_hold:
+            x, cut, why = t_s - self._quiet_since, self._quiet_hold, "quiet standing"
+        else:
+            x, cut, why = (t_s - self._upright_since, _STAIR_STOP_S,
+                           "standing upright (both thighs near their standing angles)")
         if self._stair_own and self._upright_since != _INF:
             self._stop_t, self._stop_from = t_s, self._mode
-        if self._step_to:
-            return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, hold,
-                              "quiet standing (a step-to wearer)")
-        if t_s - self._quiet_since >= self._quiet_hold:
-            return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._quiet_since, self._quiet_hold,
-                              "quiet standing")
-        return self._fire(t_s, Mode.WALK, "both", "standing_s", t_s - self._upright_since, _STAIR_STOP_S,
-                          "standing upright (both thighs near their standing angles)")
+        return self._fire(t_s, Mode.WALK, "both", "standing_s", x, cut, why)
 
     def standing_angles(self) -> tuple[float, float]:
         """Learnt (left, right) standing thigh angles, deg (the ICF-1 reference)."""

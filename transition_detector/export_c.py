@@ -1375,19 +1375,24 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     rc = R->contact || R->dead;
     if (lc && rc) {
         if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
-            !s->stale && !s->held)
-        {
-            double hold = P_QUIET_HOLD > TD_STEP_TO_HOLD_S ? P_QUIET_HOLD : TD_STEP_TO_HOLD_S;
-            if (!s->step_to || t - s->quiet_since >= hold) {
+            !s->stale && !s->held) {
+            double hold = P_QUIET_HOLD > TD_STEP_TO_HOLD_S ? P_QUIET_HOLD : TD_STEP_TO_HOLD_S, x, cut;
+            if (s->step_to) { /* a step-to wearer: quiet standing for hold only */
+                x = t - s->quiet_since;
+                cut = hold;
+            } else if (t - s->quiet_since >= P_QUIET_HOLD) {
+                x = t - s->quiet_since;
+                cut = P_QUIET_HOLD;
+            } else {
+                x = t - s->upright_since;
+                cut = TD_STAIR_STOP_S;
+            }
+            if (!s->step_to || x >= hold) {
                 if (s->stair_own && s->upright_since != INFINITY) {
                     s->stop_t = t;
                     s->stop_from = s->mode;
                 }
-                if (s->step_to) /* a step-to wearer: quiet standing for hold only */
-                    return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, hold, out);
-                if (t - s->quiet_since >= P_QUIET_HOLD)
-                    return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->quiet_since, P_QUIET_HOLD, out);
-                return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, t - s->upright_since, TD_STAIR_STOP_S, out);
+                return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_STANDING_S, x, cut, out);
             }
         }
     } else {

@@ -521,7 +521,7 @@ def _first_step(rec: Recording, start: float, end: float) -> float | None:
     for load in (rec.load_left_n, rec.load_right_n):
         load = np.asarray(load, dtype=float)
         _, offs = F.contact_edges(t, load, F.contact_threshold(load))
-        later = offs[t[offs] >= start] if len(offs) else offs
+        later = offs[t[offs] >= start]
         if len(later) and t[later[0]] < min(first, end):
             first = float(t[later[0]])
     return None if first == math.inf else first
