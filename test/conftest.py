@@ -70,3 +70,27 @@ def stuck_mid_stance():
     i1 = int(np.flatnonzero((t > t[hs]) & (left > 300.0))[0])  # weight accepted: stuck loaded from here
     left[i1:] = left[i1]
     return rec, left, i1
+
+
+def ascent_course(seed):
+    """A 200 Hz walk up one flight and on: the recording the stair-ascent fault tests start from."""
+    from transition_detector.synth import Subject, simulate
+
+    return simulate("stand:2,walk:6,stairs_up:8,walk:6,stand:2", Subject(name="m", rate_hz=200.0), seed=seed)
+
+
+def stuck_mid_swing_on_stairs(rec):
+    """``rec`` with its right insole stuck at half its largest load from half-way up a right swing's flexion on
+    the stairs to the end (a heel strike to the load while the thigh still flexes fast)."""
+    import numpy as np
+
+    from transition_detector import faults
+    from transition_detector.modes import Mode
+
+    load, th = rec.load_right_n, rec.thigh_right_deg
+    stairs = np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))
+    i_to = next(i for i in range(stairs[0] + 50, stairs[-1]) if load[i - 1] >= 20.0 > load[i])  # a right toe-off
+    i_pk = i_to + int(np.argmax(th[i_to:i_to + int(0.6 * 200)]))
+    i0 = (i_to + i_pk) // 2
+    assert th[i_pk] - th[i0] > 5.0  # the thigh still has far to flex
+    return faults.stuck_insole(rec, "right", float(rec.t_s[i0]), value_n=float(np.max(load)) * 0.5)

@@ -1139,3 +1139,44 @@ def test_off_the_stairs_the_papers_exit_ends_a_descent_the_level_cut_just_misses
              if tr.name == "stair_descent_to_walk" and end < tr.t_s < end + 3.0]
     assert [(tr.feature, tr.leg) for tr in exits] == [("icf2", "right")]
     assert exits[0].t_s - end < 1.5 and exits[0].value < 10.0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_an_insole_that_sticks_loaded_mid_swing_on_the_stairs_is_no_early_level_step(seed):
+    """The load jumps to a stance value while the thigh still flexes fast (a stuck or shorted insole mid-swing): a
+    heel strike to the load, but the thigh has not peaked.  The swing's MHF is its peak, read in the stance that
+    follows, not the angle at that heel strike (38 deg: under the SA->W cut, a false SA->W and W->SA pair)."""
+    from conftest import ascent_course, stuck_mid_swing_on_stairs
+
+    rec = ascent_course(seed)
+    base = [tr.name for tr in replay(rec, Detector.from_yaml()).transitions]
+    out = [tr.name for tr in replay(stuck_mid_swing_on_stairs(rec), Detector.from_yaml()).transitions]
+    assert out == base, (out, base)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_dead_insoles_swing_peak_is_its_own_after_the_higher_stair_swings(seed):
+    """With the insole dead, a swing's MHF comes from the thigh alone.  A new swing starts from the lowest angle
+    of the extension before it, so the first level swing after the stairs reads its own peak (about 30 deg), not
+    the stair swing's (about 50 deg) it followed: SA->W on time, not a step or two late."""
+    from conftest import ascent_course
+
+    from transition_detector import faults
+
+    rec = ascent_course(seed)
+    t_walk = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))[-1] + 1]
+    clean = [tr for tr in replay(rec, Detector.from_yaml()).transitions if tr.name == "stair_ascent_to_walk"]
+    for leg in ("left", "right"):
+        bad = faults.zero_insole(rec, leg, t_walk - 4.0)
+        det = Detector.from_yaml()
+        mhf = []
+        det.set_event_sink(lambda ts, lg, k, x, ft: mhf.append((ts, ft["icf1"])) if lg == leg and int(k) == 1 else 0)
+        exits = [tr for tr in replay(bad, det).transitions if tr.name == "stair_ascent_to_walk"]
+        th = getattr(rec, f"thigh_{leg}_deg")
+        ref = det.standing_angles()[0 if leg == "left" else 1]
+        for ts, icf1 in mhf:
+            if ts > t_walk + 1.0:  # level swings: ICF-1 is this swing's peak above standing
+                i = int(np.searchsorted(rec.t_s, ts))
+                peak = float(np.max(th[max(0, i - 80):i + 1]))  # the 0.4 s of swing before the MHF
+                assert icf1 <= peak - ref + 1.0, (leg, ts, icf1, peak)
+        assert len(exits) == 1 and exits[0].t_s - clean[0].t_s <= 0.8, (leg, exits, clean)

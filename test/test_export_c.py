@@ -394,3 +394,17 @@ def test_an_insole_stuck_mid_stance_is_named_at_the_other_heel_strike_the_same(l
                                               rec.load_right_n)]
     _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stuck mid-stance")
     assert DEAD[-1]  # the thigh-only path ran
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_an_insole_stuck_mid_swing_and_a_dead_one_after_the_stairs_are_the_same(lib, seed):
+    from conftest import ascent_course, stuck_mid_swing_on_stairs
+
+    rec = ascent_course(seed)
+    trs = _assert_same(_rows(stuck_mid_swing_on_stairs(rec)), Detector.from_yaml(), CDetector(lib), "stuck mid-swing")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]  # no early walk back at the fault
+    t_walk = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))[-1] + 1]
+    for leg in ("left", "right"):
+        _assert_same(_rows(faults.zero_insole(rec, leg, t_walk - 4.0)), Detector.from_yaml(), CDetector(lib),
+                     f"{leg} insole dead after the stairs")
+        assert DEAD[-1]

@@ -15,8 +15,10 @@ Per leg (:class:`_Leg`), from the thigh angle and that foot's load:
 * **MHF** is the first flexion peak of a swing: the velocity must first exceed
   ``mhf_min_velocity_dps`` and then fall to zero or below; the feature is the
   largest filtered angle of that swing.  If the thigh is still flexing at heel
-  strike (stair ascent can end a swing that way) the MHF is taken at the heel
-  strike;
+  strike (a contact seen early, or a load that jumps mid-swing on a faulty
+  insole) the peak is still the MHF: it is read in the stance that follows;
+  with the insole dead, a swing's flexion is counted from the lowest angle of
+  the extension before it;
 * **HS** is the foot load rising through ``contact_on_n`` after a swing;
 * **CROSS** is the filtered angle crossing ``sit_boundary_deg`` (Schmitt
   trigger of ``sit_hysteresis_deg``), counted only while both feet are in
@@ -201,10 +203,10 @@ class _Leg:
         ev = 0
         if self.dead:  # no usable load: MHF from the thigh alone (a new swing once it extends again), no HS
             if not self.mhf_done:
+                if tf > self.smax or (v < 0.0 and not self.fast):  # follow the extension down to the swing's start
+                    self.smax = tf
                 if v > self._vmin:
                     self.fast = True
-                    if tf > self.smax:
-                        self.smax = tf
                 elif v <= 0.0 and self.fast:
                     ev = _MHF
                     self.mhf_done = True
@@ -217,6 +219,13 @@ class _Leg:
         elif self.contact:
             if tf < self.smin:
                 self.smin = tf
+            if self.fast and not self.mhf_done:  # the foot landed with the thigh still flexing: its peak is the MHF
+                if tf > self.smax:
+                    self.smax = tf
+                if v <= 0.0:
+                    ev = _MHF
+                    self.mhf_done = True
+                    self.theta_mhf = self.smax
             if load < self._off and t - self.t_change >= self._min_stance:
                 ev = self._toe_off(t, tf)
         else:
@@ -236,14 +245,12 @@ class _Leg:
                         self.fast = False
             if load >= self._on:
                 if t - self.t_change >= self._min_swing:
-                    if not self.mhf_done and self.fast:
-                        ev |= _MHF
-                        self.mhf_done = True
-                        self.theta_mhf = self.smax
                     ev |= _HS
                     self.theta_hs = tf
                     self.rom = self.smax - self.smin  # this stride: stance extension to swing flexion
                     self.smin = tf
+                else:  # too short for a swing: no heel strike, and no MHF either
+                    self.fast = False
                 self.contact = True
                 self.t_change = t
                 self.stance_moved = False

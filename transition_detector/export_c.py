@@ -649,10 +649,10 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
     g->raw = theta;
     if (g->dead) {
         if (!g->mhf_done) {
+            if (tf > g->smax || (v < 0.0 && !g->fast)) /* follow the extension down to the swing's start */
+                g->smax = tf;
             if (v > P_VMIN) {
                 g->fast = 1;
-                if (tf > g->smax)
-                    g->smax = tf;
             } else if (v <= 0.0 && g->fast) {
                 ev = TD_MHF;
                 g->mhf_done = 1;
@@ -667,6 +667,15 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
     } else if (g->contact) {
         if (tf < g->smin)
             g->smin = tf;
+        if (g->fast && !g->mhf_done) { /* landed with the thigh still flexing: its peak is the MHF */
+            if (tf > g->smax)
+                g->smax = tf;
+            if (v <= 0.0) {
+                ev = TD_MHF;
+                g->mhf_done = 1;
+                g->theta_mhf = g->smax;
+            }
+        }
         if (load < P_OFF && t - g->t_change >= P_MIN_STANCE) {
             g->contact = 0;
             g->t_hs = g->t_change;
@@ -699,15 +708,12 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         }
         if (load >= P_ON) {
             if (t - g->t_change >= P_MIN_SWING) {
-                if (!g->mhf_done && g->fast) {
-                    ev |= TD_MHF;
-                    g->mhf_done = 1;
-                    g->theta_mhf = g->smax;
-                }
                 ev |= TD_HS;
                 g->theta_hs = tf;
                 g->rom = g->smax - g->smin;
                 g->smin = tf;
+            } else { /* too short for a swing: no heel strike, and no MHF either */
+                g->fast = 0;
             }
             g->contact = 1;
             g->t_change = t;
