@@ -688,7 +688,9 @@ def test_a_dead_insole_is_named_within_2_s_and_adds_no_transition(kind):
 
 def test_an_insole_stuck_loaded_is_named_within_the_swing_it_should_have_lifted_from():
     """A loaded foot cannot swing: a load frozen mid-stance is named while that leg's next swing is under way
-    (a zero reading needs fault_window_s, longer than a swing, which reads a constant 0 on a live insole)."""
+    (a zero reading needs fault_window_s, longer than a swing, which reads a constant 0 on a live insole); and
+    that swing, already flexing when it is named, still gives its MHF from the thigh (it waited for the extension
+    after the peak, and the swing was lost)."""
     rec = simulate("stand:2,walk:12,stand:2", Subject(name="d", rate_hz=200.0), seed=6)
     t, load = rec.t_s, rec.load_right_n.copy()
     i0 = int(np.flatnonzero((t > 5.0) & (load > 300.0))[0]) + 20  # 0.1 s into a right stance
@@ -696,6 +698,8 @@ def test_an_insole_stuck_loaded_is_named_within_the_swing_it_should_have_lifted_
     i_hs = i_to + int(np.flatnonzero(load[i_to:] >= 40.0)[0])
     load[i0:] = load[i0]
     det = Detector.from_yaml()
+    mhf = []
+    det.set_event_sink(lambda ts, lg, k, x, ft: mhf.append(ts) if lg == "right" and int(k) == 1 else 0)
     named = None
     for i, row in enumerate(_rec_like(rec, load_right_n=load).rows()):
         det.update(*row)
@@ -704,6 +708,7 @@ def test_an_insole_stuck_loaded_is_named_within_the_swing_it_should_have_lifted_
         elif named is None and "insole_right_stuck" in det.active_faults:
             named = i
     assert named is not None and i_to < named <= i_hs, (t[i0], t[i_to], t[i_hs], named and t[named])
+    assert [ts for ts in mhf if t[named] <= ts <= t[i_hs]], (t[named], t[i_hs], mhf)
 
 
 def test_the_first_quiet_standing_sets_the_standing_angles_and_a_stair_pause_does_not():
@@ -1180,3 +1185,47 @@ def test_a_dead_insoles_swing_peak_is_its_own_after_the_higher_stair_swings(seed
                 peak = float(np.max(th[max(0, i - 80):i + 1]))  # the 0.4 s of swing before the MHF
                 assert icf1 <= peak - ref + 1.0, (leg, ts, icf1, peak)
         assert len(exits) == 1 and exits[0].t_s - clean[0].t_s <= 0.8, (leg, exits, clean)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_with_one_insole_dead_an_ascent_ends_when_the_live_stance_thigh_goes_back_past_the_level_cut(seed):
+    """The foot that steps off the top stair onto the level has a dead insole: no heel strike, so the level step
+    (the other thigh at that heel strike) cannot read.  The live foot's stance can: on a stair its thigh stays near
+    vertical (its foot a step below the other), on the level it goes back past the cut less 3 deg.  Without this
+    the ascent ran on to the live leg's next swing, 1.5-1.9 s after the label on the independent generator."""
+    from conftest import ascent_course
+
+    from transition_detector import faults
+
+    rec = ascent_course(seed)
+    t_walk = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))[-1] + 1]
+    clean = [tr for tr in replay(rec, Detector.from_yaml()).transitions if tr.name == "stair_ascent_to_walk"]
+    features = set()
+    for leg in ("left", "right"):
+        out = replay(faults.zero_insole(rec, leg, t_walk - 4.0), Detector.from_yaml()).transitions
+        assert [tr.name for tr in out] == ["walk_to_stair_ascent", "stair_ascent_to_walk"], (leg, out)
+        assert abs(out[1].t_s - clean[0].t_s) <= 0.2, (leg, out[1], clean)
+        features.add(out[1].feature)
+        if out[1].feature == "stance_min":
+            assert out[1].leg != leg and out[1].value <= -14.0 and out[1].threshold == -14.0
+    assert "stance_min" in features, features
+
+
+def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_no_sit_down():
+    """A dead insole reads "may be loaded", so a swing's thigh crossing the sit boundary found the double support
+    the sit crossing needs: the first stair swing (ICF-3 206 deg/s, under `sit_max_rate_dps`) gave W->S, and the
+    whole flight was missed.  With both feet planted the pelvis turns both thighs alike (at every sit-down and
+    stand-up crossing of the synthetic and independent generators the faster thigh was within 4 times the slower
+    one's speed plus 2 deg/s; the bound is 4 times plus 60); a swing moves one thigh alone (the stance thigh at
+    12 deg/s)."""
+    from conftest import ascent_course
+
+    from transition_detector import faults
+
+    rec = ascent_course(4)
+    t_sa = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))[0]]
+    clean = [tr for tr in replay(rec, Detector.from_yaml()).transitions]
+    for t0 in np.arange(t_sa - 2.0, t_sa - 0.9, 0.1):
+        out = replay(faults.zero_insole(rec, "left", t0), Detector.from_yaml()).transitions
+        assert [tr.name for tr in out] == [tr.name for tr in clean], (t0 - t_sa, out)
+        assert abs(out[0].t_s - clean[0].t_s) <= 0.5, (t0 - t_sa, out[0], clean[0])

@@ -404,7 +404,20 @@ def test_an_insole_stuck_mid_swing_and_a_dead_one_after_the_stairs_are_the_same(
     trs = _assert_same(_rows(stuck_mid_swing_on_stairs(rec)), Detector.from_yaml(), CDetector(lib), "stuck mid-swing")
     assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]  # no early walk back at the fault
     t_walk = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))[-1] + 1]
+    features = set()
     for leg in ("left", "right"):
-        _assert_same(_rows(faults.zero_insole(rec, leg, t_walk - 4.0)), Detector.from_yaml(), CDetector(lib),
-                     f"{leg} insole dead after the stairs")
+        trs = _assert_same(_rows(faults.zero_insole(rec, leg, t_walk - 4.0)), Detector.from_yaml(), CDetector(lib),
+                           f"{leg} insole dead after the stairs")
         assert DEAD[-1]
+        features |= {t[4] for t in trs}
+    assert FEATURE_IDS["stance_min"] in features  # the live stance ended the ascent
+
+
+def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_the_same(lib):
+    from conftest import ascent_course
+
+    rec = ascent_course(4)
+    t_sa = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))[0]]
+    trs = _assert_same(_rows(faults.zero_insole(rec, "left", t_sa - 1.5)), Detector.from_yaml(), CDetector(lib),
+                       "swing across the sit boundary, other insole dead")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]  # no W->S at the first stair swing

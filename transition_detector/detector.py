@@ -60,6 +60,14 @@ _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a 
 CLOCK_BACK_S = 0.1
 _GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this large is gait, not a foot shuffle
 _MHF_MIN_RISE_DEG = 5.0  # a swing's flexion peak stands this far above the stance's lowest angle (a swing: 15-60)
+#: in an ascent with the other insole dead, a stance thigh this far behind the level step's cut (at
+#: ``level_contra_ascent_deg - 3``) walks on the level: a stair stance keeps the trailing thigh near vertical
+_STANCE_MIN_MARGIN_DEG = 3.0
+#: at a sit crossing neither thigh moves faster than this many times the other's speed plus the slack (every
+#: sit-down and stand-up crossing of the synthetic and independent generators, faults or none: at most 2 deg/s
+#: over 4 times; a swing beside a dead insole: 206 against 12 deg/s)
+_SIT_SPEED_RATIO = 4.0
+_SIT_SPEED_SLACK_DPS = 60.0
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
 _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing is off the stairs: the paper's exit judges
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
@@ -176,6 +184,15 @@ class _Leg:
         self.theta_to = math.nan  # thigh angle at the last toe-off
         self.t_hs = t  # when the stance that the last toe-off ended began
         self.t_flag = -math.inf  # when the gait itself showed this insole dead (no flight phase in walking)
+
+    def die(self) -> None:
+        """The insole is named stuck or zero: from now on the thigh alone gives this leg's swings, the next one
+        looked for from this sample (named just after a stance, a swing that had already begun flexing would
+        otherwise wait for the extension after its peak, and its MHF was lost)."""
+        self.dead = True
+        self.mhf_done = False
+        self.fast = False
+        self.smax = self.tf
 
     def revive(self, t: float, load: float) -> None:
         """The insole reads again: take its contact from the load now, without an event (a fault
@@ -749,13 +766,13 @@ class Detector:
         if left.dead:
             if self._insole_fault(left) == "":
                 left.revive(t_s, ll)
-        else:
-            left.dead = self._insole_fault(left) != ""
+        elif self._insole_fault(left) != "":
+            left.die()
         if right.dead:
             if self._insole_fault(right) == "":
                 right.revive(t_s, lr)
-        else:
-            right.dead = self._insole_fault(right) != ""
+        elif self._insole_fault(right) != "":
+            right.die()
         lc = left.contact or left.dead  # a dead insole is read as "may be loaded" (gates use the other foot)
         rc = right.contact or right.dead
         if lc and rc:
@@ -787,6 +804,12 @@ class Detector:
             tr = self._seat_off(t_s, ll, lr)
             if tr is not None:
                 return tr
+        if self._mode is Mode.STAIR_ASCENT and left.dead is not right.dead:
+            live = right if left.dead else left
+            if live.contact:
+                tr = self._level_stance(t_s, live)
+                if tr is not None:
+                    return tr
         if self._pend is not None:
             tr = self._confirm_descent(t_s, evl, evr)
             if tr is not None:
@@ -862,7 +885,7 @@ class Detector:
                     else other.stance_moved and other.t_anchor < leg.t_swing
                     and other.anchor < other.lmax - other._tol):  # (not at its ceiling: a saturating insole)
                 other.t_flag = t_s
-                other.dead = True
+                other.die()
                 named = True
         return named
 
@@ -871,12 +894,25 @@ class Detector:
         that leaves the ground with its thigh behind the standing angle walked on the level: back to walk.
         It reads one foot and its own thigh, so it ends a descent when the other insole is dead, and only
         then: at a real trailing toe-off the thigh can come near vertical (the pelvis already over the lower
-        step), much closer to the cut than at the other foot's heel strike, which the level step reads."""
+        step), much closer to the cut than at the other foot's heel strike, which the level step reads.
+        """
         x = (leg.theta_to - leg.ref) / self._scale
         cut = self._level_contra[Mode.STAIR_DESCENT]
         if x <= cut and not (self._one_step and leg.t_hs <= self._t_last):
             return self._fire(t_s, Mode.WALK, leg.name, "to_angle", x, cut,
                               f"level step (to_angle at {leg.name} toe-off)")
+        return None
+
+    def _level_stance(self, t_s: float, leg: _Leg) -> Transition | None:
+        """In an ascent with the other insole dead, ``leg`` (live) stands: the trailing foot on a stair stands a
+        step below the other, so its thigh stays near vertical all stance (-11 deg at most, synthetic; -7,
+        independent generator); on the level it goes back past the cut at the other foot's landing, the heel
+        strike the dead insole cannot show (-17 to -24 deg)."""
+        x = (leg.tf - leg.ref) / self._scale
+        cut = self._level_contra[Mode.STAIR_ASCENT] - _STANCE_MIN_MARGIN_DEG
+        if x <= cut and not (self._one_step and leg.t_change <= self._t_last):
+            return self._fire(t_s, Mode.WALK, leg.name, "stance_min", x, cut,
+                              f"level step (stance_min at {leg.name} stance)")
         return None
 
     def _level_step(self, t_s: float, leg: _Leg) -> Transition | None:
@@ -913,8 +949,14 @@ class Detector:
         rise = ev & _RISE
         ev &= ~(_CROSS | _RISE)
         d = leg.tf - other.tf
+        # both thighs move the same way (a stair step moves them apart), and alike: with both feet planted the
+        # pelvis turns both thighs, a swing moves one alone (a dead insole read "may be loaded" let a swing's
+        # crossing through: W->S at ICF-3 206 deg/s, the stance thigh at 12)
+        lv = abs(leg.v)
+        ov = abs(other.v)
         if not (-self._split <= d <= self._split and -self._sit_rate <= leg.v <= self._sit_rate
-                and leg.v * other.v > 0.0):  # both thighs move the same way (a stair step moves them apart)
+                and leg.v * other.v > 0.0 and lv <= _SIT_SPEED_RATIO * ov + _SIT_SPEED_SLACK_DPS
+                and ov <= _SIT_SPEED_RATIO * lv + _SIT_SPEED_SLACK_DPS):
             return ev
         if cross and (leg.contact or leg.dead) and (other.contact or other.dead) and \
                 t_s - max(-_INF if leg.dead else leg.t_change, -_INF if other.dead else other.t_change) >= self._sit_ds:

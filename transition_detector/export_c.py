@@ -49,7 +49,7 @@ __all__ = ["export_c", "generate", "compile_shared", "load_library", "CDetector"
 
 #: ``td_transition.feature`` values.
 FEATURE_IDS = {"icf1": 0, "icf2": 1, "icf3": 2, "contra_hs": 3, "hs_angle": 4, "posture": 5, "standing_s": 6,
-               "to_angle": 7, "foot_load": 8}
+               "to_angle": 7, "foot_load": 8, "stance_min": 9}
 #: ``td_transition.leg`` values.
 LEG_IDS = {"left": 0, "right": 1, "both": 2}
 #: The flags the bit-for-bit claim holds for (no fast-math, no FMA contraction).
@@ -463,7 +463,7 @@ enum { TD_SIT = 0, TD_WALK = 1, TD_STAIR_ASCENT = 2, TD_STAIR_DESCENT = 3 };
 enum { TD_LEFT = 0, TD_RIGHT = 1, TD_BOTH = 2 };
 /* td_transition.feature */
 enum { TD_F_ICF1 = 0, TD_F_ICF2 = 1, TD_F_ICF3 = 2, TD_F_CONTRA_HS = 3, TD_F_HS_ANGLE = 4,
-       TD_F_POSTURE = 5, TD_F_STANDING_S = 6, TD_F_TO_ANGLE = 7, TD_F_FOOT_LOAD = 8 };
+       TD_F_POSTURE = 5, TD_F_STANDING_S = 6, TD_F_TO_ANGLE = 7, TD_F_FOOT_LOAD = 8, TD_F_STANCE_MIN = 9 };
 /* reasons a sample is rejected (Detector.rejected), indices of td_state.rejected */
 enum { TD_R_NOT_FINITE = 0, TD_R_NOT_NUMERIC = 1, TD_R_ANGLE_RANGE = 2, TD_R_LOAD_NEGATIVE = 3,
        TD_R_TIME_NOT_INCREASING = 4, TD_R_TIME_JUMP = 5, TD_R_SPIKE = 6, TD_R_ZERO_FILLED = 7,
@@ -577,6 +577,9 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
+#define TD_SIT_SPEED_RATIO 4.0 /* detector._SIT_SPEED_RATIO */
+#define TD_SIT_SPEED_SLACK_DPS 60.0 /* detector._SIT_SPEED_SLACK_DPS */
+#define TD_STANCE_MIN_MARGIN_DEG 3.0 /* detector._STANCE_MIN_MARGIN_DEG */
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
@@ -622,6 +625,14 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->theta_to = NAN;
     g->t_hs = t;
     g->t_flag = -INFINITY;
+}
+
+/* _Leg.die: the insole is named stuck or zero; the thigh alone gives the swings, the next one looked for from now */
+static void leg_die(td_leg *g) {
+    g->dead = 1;
+    g->mhf_done = 0;
+    g->fast = 0;
+    g->smax = g->tf;
 }
 
 /* _Leg.revive: the insole reads again; contact from the load now, no event */
@@ -862,6 +873,16 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
     return 0;
 }
 
+/* _Detector._level_stance: in an ascent with the other insole dead, a stance thigh back past the level cut less
+   TD_STANCE_MIN_MARGIN_DEG is on the level */
+static int td_level_stance(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
+    double x = (g->tf - g->ref) / s->scale;
+    double cut = P_LEVEL_SA - TD_STANCE_MIN_MARGIN_DEG;
+    if (x <= cut && !(P_ONE_STEP && g->t_change <= s->t_last))
+        return td_fire(s, t, TD_WALK, leg, TD_F_STANCE_MIN, x, cut, out);
+    return 0;
+}
+
 /* _Detector._contra_left: in a descent, the other thigh at its toe-off when that foot left within TD_FLIGHT_LEAD_S
  * before this heel strike (walking off the stairs briskly), else none */
 static double td_contra_left(const td_state *s, double t, const td_leg *o) {
@@ -881,7 +902,7 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
     if (!o->contact ? o->t_change < g->t_swing - TD_FLIGHT_LEAD_S
                     : o->stance_moved && o->t_anchor < g->t_swing && o->anchor < o->lmax - P_TOL) {
         o->t_flag = t;
-        o->dead = 1;
+        leg_die(o);
         return 1;
     }
     return 0;
@@ -890,9 +911,12 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
 static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
     int cross = ev & TD_CROSS, rise = ev & TD_RISE;
     double d, a, b;
+    double lv = g->v < 0.0 ? -g->v : g->v, ov = o->v < 0.0 ? -o->v : o->v; /* Python abs() */
     ev &= ~(TD_CROSS | TD_RISE);
     d = g->tf - o->tf;
-    if (!(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0))
+    /* the same way, and alike (TD_SIT_SPEED_RATIO, TD_SIT_SPEED_SLACK_DPS) */
+    if (!(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0
+          && lv <= TD_SIT_SPEED_RATIO * ov + TD_SIT_SPEED_SLACK_DPS && ov <= TD_SIT_SPEED_RATIO * lv + TD_SIT_SPEED_SLACK_DPS))
         return ev;
     if (cross && (g->contact || g->dead) && (o->contact || o->dead)) {
         a = g->dead ? -INFINITY : g->t_change;
@@ -1368,14 +1392,14 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (L->dead) {
         if (!td_insole_fault(s, L, R))
             leg_revive(L, t, ll);
-    } else {
-        L->dead = td_insole_fault(s, L, R);
+    } else if (td_insole_fault(s, L, R)) {
+        leg_die(L);
     }
     if (R->dead) {
         if (!td_insole_fault(s, R, L))
             leg_revive(R, t, lr);
-    } else {
-        R->dead = td_insole_fault(s, R, L);
+    } else if (td_insole_fault(s, R, L)) {
+        leg_die(R);
     }
     lc = L->contact || L->dead;
     rc = R->contact || R->dead;
@@ -1420,6 +1444,11 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     }
     if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
         return 1;
+    if (s->mode == TD_STAIR_ASCENT && L->dead != R->dead) {
+        const td_leg *live = L->dead ? R : L;
+        if (live->contact && td_level_stance(s, t, live, L->dead ? TD_RIGHT : TD_LEFT, out))
+            return 1;
+    }
     if (s->pend_leg >= 0 && td_confirm_descent(s, t, evl, evr, out))
         return 1;
     if (!(evl || evr))

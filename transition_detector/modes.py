@@ -83,7 +83,7 @@ TRANSITIONS: tuple[TransitionSpec, ...] = (
 )
 
 FEATURE_UNITS = {"icf1": "deg", "icf2": "deg", "icf3": "deg/s", "contra_hs": "deg", "hs_angle": "deg",
-                 "to_angle": "deg"}
+                 "to_angle": "deg", "stance_min": "deg"}
 FEATURE_DEFINITIONS = {
     "icf1": "thigh angle at maximum hip flexion (above the learnt standing angle)",
     "icf2": "thigh angle at the last maximum hip flexion minus thigh angle at heel strike",
