@@ -144,18 +144,21 @@ def test_robustness_and_crossval_commands(tmp_path):
     r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "robustness", str(tmp_path / "none"),
                         "--quiet"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "no such file" in r.stderr
-    out = tmp_path / "rob"
-    r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "robustness", "--synthetic", "1", "--quick",
-                        "--quiet", "--out", str(out)], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    doc = json.loads((out / "robustness.json").read_text())
-    assert {row["shift_s"] for row in doc["timing_curve"]} >= {-0.05, 0.0, 0.05}
-    assert (out / "timing_curve.png").stat().st_size > 1000 and "stuck_insole" in (out / "faults.md").read_text()
     walks = []
     for seed in (1, 2):
         p = tmp_path / f"walk{seed}.csv"
         write_csv(simulate("stand:1,walk:8,stand:1", Subject(name=f"w{seed}", rate_hz=100.0), seed=seed), p)
         walks.append(str(p))
+    out = tmp_path / "rob"
+    r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "robustness", walks[0], "--synthetic", "1",
+                        "--quick", "--quiet", "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((out / "robustness.json").read_text())
+    assert {row["shift_s"] for row in doc["timing_curve"]} >= {-0.05, 0.0, 0.05}
+    assert (out / "timing_curve.png").stat().st_size > 1000 and "stuck_insole" in (out / "faults.md").read_text()
+    # a labelled CSV is a data set of its own, beside the synthetic subjects
+    assert set(doc["datasets"]) == {"synthetic", "recordings"} and doc["datasets"]["recordings"]["recordings"] == ["walk1"]
+    assert "| recordings | stuck_insole |" in r.stdout
     r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "crossval", *walks, "--synthetic", "4",
                         "--shifts", "0", "--quiet", "--json", str(tmp_path / "cv.json")],
                        capture_output=True, text=True, timeout=600)

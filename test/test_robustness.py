@@ -217,6 +217,28 @@ def test_run_robustness_writes_every_file(tmp_path, cfg):
     assert res["seconds"]["total"] > 0 and "| synthetic | dropout |" in res["fault_table"]
 
 
+def test_labelled_recordings_are_a_data_set_after_the_others_whose_perturbations_stay_as_they_were(tmp_path, cfg):
+    """``recording_paths`` (CSV files, bags) come in as the ``recordings`` data set, after ``synthetic``: adding them
+    leaves the synthetic subjects' seeded perturbations, and so their rows, unchanged."""
+    from transition_detector.recording import write_csv
+    from transition_detector.synth import Subject, simulate
+
+    p = tmp_path / "w.csv"
+    write_csv(simulate("stand:1,walk:6,stairs_up:6,walk:4,stand:1", Subject(name="w", rate_hz=100.0), seed=3), p)
+    kw = dict(camargo_paths=[], synthetic_n=1, seed=5, make_detector=lambda: Detector(cfg), shifts_s=(0.05,),
+              jitter_s=(0.025,), jitter_only_s=(), kinds=("zero_insole",))
+    alone = R.run_robustness(out_dir=tmp_path / "a", **kw)
+    both = R.run_robustness(out_dir=tmp_path / "b", recording_paths=[p], **kw)
+    assert list(both["datasets"]) == ["synthetic", "recordings"] and both["datasets"]["recordings"]["recordings"] == ["w"]
+    assert both["datasets"]["recordings"]["labelled_transitions"] == 2
+    syn = [r for r in both["timing_curve"] if r["dataset"] == "synthetic"]
+    assert [(r["false"], r["detected"], r["edges"]) for r in syn] == \
+        [(r["false"], r["detected"], r["edges"]) for r in alone["timing_curve"]]
+    assert "| recordings | zero_insole |" in both["fault_table"]
+    with pytest.raises(Exception, match="missing.csv: cannot open"):
+        R.run_robustness(out_dir=tmp_path / "c", recording_paths=[tmp_path / "missing.csv"], **kw)
+
+
 TRIALS = camargo_trials()
 
 

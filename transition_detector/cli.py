@@ -145,8 +145,8 @@ def _add_crossval(sub) -> None:
 
 def _add_robustness(sub) -> None:
     r = sub.add_parser("robustness", help="false transitions against contact-timing error, and sensor faults")
-    r.add_argument("inputs", nargs="*", help="Camargo trials (ik/*.mat or their folder); default: "
-                   "../shared/data/camargo_gt21 when present")
+    r.add_argument("inputs", nargs="*", help="recordings: Camargo trials (ik/*.mat or their folder), labelled CSV "
+                   "files or bags (files or folders); default: ../shared/data/camargo_gt21 when present")
     r.add_argument("--synthetic", type=int, default=10, metavar="N", help="held-out virtual subjects (default 10)")
     r.add_argument("--seed", type=_seed, default=1000, help="seed of the synthetic subjects and perturbations")
     r.add_argument("--out", default="out/robustness", help="folder for timing_curve.md/.png, faults.md, JSON")
@@ -279,14 +279,15 @@ def _robustness(args) -> int:
     cfg = load_config(args.config)
     Detector(cfg, backend=args.backend)  # fail here, with the config's own error, not inside the harness
     paths = None
-    if args.inputs:
-        paths = [p for p in expand_inputs(args.inputs) if p.suffix == ".mat"]
-        if not paths:
-            raise TransitionDetectorError("robustness: the inputs hold no Camargo trials (ik/*.mat)")
+    others: list = []
+    if args.inputs:  # only what is named: Camargo trials by the Camargo reader, the rest as recordings
+        found = expand_inputs(args.inputs)
+        paths = [p for p in found if p.suffix == ".mat"]
+        others = [p for p in found if p.suffix != ".mat"]
     kw = {"shifts_s": (-0.05, 0.0, 0.05), "jitter_s": (0.0,), "jitter_only_s": ()} if args.quick else {}
     try:
         res = run_robustness(camargo_paths=paths, synthetic_n=args.synthetic, seed=args.seed, out_dir=args.out,
-                             make_detector=lambda: Detector(cfg, backend=args.backend),
+                             make_detector=lambda: Detector(cfg, backend=args.backend), recording_paths=others,
                              progress=Progress(1, "robustness", enabled=not args.quiet), **kw)
     except ValueError as err:
         raise TransitionDetectorError(f"robustness: {err}") from None

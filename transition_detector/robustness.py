@@ -700,10 +700,12 @@ def _timed(fn, *args, **kwargs):
     return fn(*args, **kwargs), time.perf_counter() - t0
 
 
-def _load_datasets(camargo_paths: Sequence[Path], synthetic_n: int, seed: int) -> dict[str, list[Recording]]:
-    """The ``camargo`` and ``synthetic`` data sets (each only if non-empty)."""
+def _load_datasets(camargo_paths: Sequence[Path], synthetic_n: int, seed: int,
+                   recording_paths: Sequence[Path] = ()) -> dict[str, list[Recording]]:
+    """The ``camargo``, ``synthetic`` and ``recordings`` data sets (each only if non-empty; in that order, so
+    that adding recordings leaves the other two sets' seeded perturbations as they were)."""
     from .camargo import read_camargo
-    from .sources import synthetic_population
+    from .sources import load_input, synthetic_population
 
     if isinstance(synthetic_n, bool) or not isinstance(synthetic_n, int) or synthetic_n < 0:
         raise ValueError(f"synthetic_n: expected an integer >= 0, got {synthetic_n!r}")
@@ -712,6 +714,8 @@ def _load_datasets(camargo_paths: Sequence[Path], synthetic_n: int, seed: int) -
         data["camargo"] = [read_camargo(p) for p in camargo_paths]
     if synthetic_n:
         data["synthetic"] = list(synthetic_population(synthetic_n, seed))
+    if recording_paths:
+        data["recordings"] = [load_input(Path(p)) for p in recording_paths]
     if not data:
         raise ValueError("run_robustness: no recordings (no Camargo trials found and synthetic_n = 0)")
     return data
@@ -760,13 +764,17 @@ def run_robustness(
     kinds: Sequence[str] = F.SCENARIOS,
     window: tuple[float, float] = DEFAULT_WINDOW,
     progress: Progress = None,
+    recording_paths: Sequence[str | Path] = (),
 ) -> dict:
     """Timing curve and fault table on the Camargo trials (``camargo_paths``:
     their ``ik/*.mat`` files; None = every trial in :data:`CAMARGO_DIR`, none
-    if absent; ``[]`` = skip) and ``synthetic_n`` synthetic subjects
+    if absent; ``[]`` = skip), ``synthetic_n`` synthetic subjects
     (:func:`~transition_detector.sources.synthetic_population` with ``seed``,
-    held out from training's seed 0).  ``make_detector`` defaults to the
-    packaged configuration (``Detector.from_yaml()``, read once).
+    held out from training's seed 0) and any other labelled recordings
+    (``recording_paths``: CSV files or bags, read by
+    :func:`~transition_detector.sources.load_input`; the data set
+    ``recordings``).  ``make_detector`` defaults to the packaged configuration
+    (``Detector.from_yaml()``, read once).
 
     Writes ``timing_curve.md``, ``timing_curve.png``, ``faults.md`` and
     ``robustness.json`` (every number) into ``out_dir`` and returns the same
@@ -775,7 +783,7 @@ def run_robustness(
     """
     t_all = time.perf_counter()
     make = make_detector or _default_detector()
-    data, t_load = _timed(_load_datasets, _camargo_paths(camargo_paths), synthetic_n, seed)
+    data, t_load = _timed(_load_datasets, _camargo_paths(camargo_paths), synthetic_n, seed, recording_paths)
     curve, t_curve = _timed(timing_error_curve, data, make, shifts_s=shifts_s, jitter_s=jitter_s, window=window,
                             seed=seed, progress=progress, jitter_only_s=jitter_only_s)
     frows, t_faults = _timed(fault_table, data, make, kinds=kinds, seed=seed, window=window, progress=progress)
