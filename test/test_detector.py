@@ -1229,3 +1229,23 @@ def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_no_sit_down()
         out = replay(faults.zero_insole(rec, "left", t0), Detector.from_yaml()).transitions
         assert [tr.name for tr in out] == [tr.name for tr in clean], (t0 - t_sa, out)
         assert abs(out[0].t_s - clean[0].t_s) <= 0.5, (t0 - t_sa, out[0], clean[0])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_dead_insole_that_reads_again_as_its_foot_lands_on_the_floor_still_lets_the_descent_end(seed):
+    """An insole that reads again mid-stance gives no heel strike (`revive`), so when the fault ends just as that
+    foot lands off the last stair, the level step never sees that landing, and with both insoles live again the
+    other foot's toe-off did not judge it either: the descent ran on to the paper's ICF-2 exit a step later
+    (0.52-0.55 s).  The toe-off still judges a stance in which the other foot's heel strikes went unseen."""
+    rec = simulate("stand:2,walk:6,stairs_down:8,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=seed)
+    from transition_detector import faults
+
+    t = rec.t_s
+    t_walk = t[np.flatnonzero(rec.mode == int(Mode.STAIR_DESCENT))[-1] + 1]
+    clean = [tr for tr in replay(rec, Detector.from_yaml()).transitions if tr.name == "stair_descent_to_walk"]
+    for leg in ("left", "right"):
+        load = getattr(rec, f"load_{leg}_n")
+        i = next(i for i in range(1, len(t)) if load[i - 1] < 40.0 <= load[i] and t[i] > t_walk - 0.3)
+        bad = faults.zero_insole(rec, leg, t_walk - 4.0, float(t[i]))  # reads again at that heel strike
+        exits = [tr for tr in replay(bad, Detector.from_yaml()).transitions if tr.name == "stair_descent_to_walk"]
+        assert len(exits) == 1 and abs(exits[0].t_s - clean[0].t_s) <= 0.2, (leg, exits, clean)

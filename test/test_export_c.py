@@ -421,3 +421,13 @@ def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_the_same(lib)
     trs = _assert_same(_rows(faults.zero_insole(rec, "left", t_sa - 1.5)), Detector.from_yaml(), CDetector(lib),
                        "swing across the sit boundary, other insole dead")
     assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]  # no W->S at the first stair swing
+
+
+def test_an_insole_that_reads_again_as_its_foot_lands_off_the_stairs_is_the_same(lib):
+    rec = synth.simulate("stand:2,walk:6,stairs_down:8,walk:6,stand:2", synth.Subject(name="d", rate_hz=200.0), seed=0)
+    t, load = rec.t_s, rec.load_left_n
+    t_walk = t[np.flatnonzero(rec.mode == int(Mode.STAIR_DESCENT))[-1] + 1]
+    i = next(i for i in range(1, len(t)) if load[i - 1] < 40.0 <= load[i] and t[i] > t_walk - 0.3)
+    trs = _assert_same(_rows(faults.zero_insole(rec, "left", t_walk - 4.0, float(t[i]))), Detector.from_yaml(),
+                       CDetector(lib), "insole reads again at the landing off the stairs")
+    assert FEATURE_IDS["to_angle"] in {t[4] for t in trs}

@@ -136,7 +136,7 @@ class _Leg:
     __slots__ = (
         "name", "tf", "v", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
-        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag",
+        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
     )
 
@@ -184,6 +184,7 @@ class _Leg:
         self.theta_to = math.nan  # thigh angle at the last toe-off
         self.t_hs = t  # when the stance that the last toe-off ended began
         self.t_flag = -math.inf  # when the gait itself showed this insole dead (no flight phase in walking)
+        self.t_revive = -math.inf  # when the insole last read again (a heel strike at that moment was not seen)
 
     def die(self) -> None:
         """The insole is named stuck or zero: from now on the thigh alone gives this leg's swings, the next one
@@ -200,6 +201,7 @@ class _Leg:
         comes back loaded keeps the "may be loaded" of its dead insole as a stance of unknown start (a
         sit-down under way keeps its double support)."""
         self.dead = False
+        self.t_revive = t
         self.contact = load >= self._on
         self.t_change = -math.inf if self.contact else t
         self.stance_moved = False
@@ -804,12 +806,12 @@ class Detector:
             tr = self._seat_off(t_s, ll, lr)
             if tr is not None:
                 return tr
-        if self._mode is Mode.STAIR_ASCENT and left.dead is not right.dead:
-            live = right if left.dead else left
-            if live.contact:
-                tr = self._level_stance(t_s, live)
-                if tr is not None:
-                    return tr
+        if self._mode is Mode.STAIR_ASCENT:  # a live stance while the other foot's heel strikes go unseen
+            for leg, other in ((left, right), (right, left)):
+                if leg.contact and not leg.dead and (other.dead or other.t_revive > leg.t_change):
+                    tr = self._level_stance(t_s, leg)
+                    if tr is not None:
+                        return tr
         if self._pend is not None:
             tr = self._confirm_descent(t_s, evl, evr)
             if tr is not None:
@@ -852,8 +854,10 @@ class Detector:
             tr = self._level_step(t_s, left if evl & _HS else right)
             if tr is not None:
                 return tr
-        if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO and (left.dead or right.dead):
-            return self._level_toe_off(t_s, left if evl & _TO else right)
+        if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO:
+            leg, other = (left, right) if evl & _TO else (right, left)
+            if other.dead or other.t_revive > leg.t_hs:  # the other foot's heel strikes unseen in this stance
+                return self._level_toe_off(t_s, leg)
         return None
 
     def _contra_left(self, t_s: float, other: _Leg) -> float:

@@ -485,7 +485,7 @@ typedef struct {
 
 typedef struct {
     double tf, v, t_change, t_swing, smax, smin, rom, theta_mhf, theta_hs, contra_hs;
-    double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag;
+    double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag, t_revive;
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
     int stance_moved; /* this stance's load moved between two loaded readings */
     double lmax; /* the largest load read since the restart */
@@ -625,6 +625,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->theta_to = NAN;
     g->t_hs = t;
     g->t_flag = -INFINITY;
+    g->t_revive = -INFINITY;
 }
 
 /* _Leg.die: the insole is named stuck or zero; the thigh alone gives the swings, the next one looked for from now */
@@ -638,6 +639,7 @@ static void leg_die(td_leg *g) {
 /* _Leg.revive: the insole reads again; contact from the load now, no event */
 static void leg_revive(td_leg *g, double t, double load) {
     g->dead = 0;
+    g->t_revive = t;
     g->contact = load >= P_ON;
     g->t_change = g->contact ? -INFINITY : t; /* back loaded: a stance of unknown start */
     g->stance_moved = 0;
@@ -1444,9 +1446,10 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     }
     if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
         return 1;
-    if (s->mode == TD_STAIR_ASCENT && L->dead != R->dead) {
-        const td_leg *live = L->dead ? R : L;
-        if (live->contact && td_level_stance(s, t, live, L->dead ? TD_RIGHT : TD_LEFT, out))
+    if (s->mode == TD_STAIR_ASCENT) { /* a live stance while the other foot's heel strikes go unseen */
+        if (L->contact && !L->dead && (R->dead || R->t_revive > L->t_change) && td_level_stance(s, t, L, TD_LEFT, out))
+            return 1;
+        if (R->contact && !R->dead && (L->dead || L->t_revive > R->t_change) && td_level_stance(s, t, R, TD_RIGHT, out))
             return 1;
     }
     if (s->pend_leg >= 0 && td_confirm_descent(s, t, evl, evr, out))
@@ -1479,8 +1482,11 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if ((evl & TD_HS) ? td_level_step(s, t, L, TD_LEFT, out) : td_level_step(s, t, R, TD_RIGHT, out))
             return 1;
     }
-    if (s->mode == TD_STAIR_DESCENT && ((evl | evr) & TD_TO) && (L->dead || R->dead))
-        return (evl & TD_TO) ? td_level_toe_off(s, t, L, TD_LEFT, out) : td_level_toe_off(s, t, R, TD_RIGHT, out);
+    if (s->mode == TD_STAIR_DESCENT && ((evl | evr) & TD_TO)) { /* the other's heel strikes unseen in this stance */
+        if (evl & TD_TO)
+            return (R->dead || R->t_revive > L->t_hs) ? td_level_toe_off(s, t, L, TD_LEFT, out) : 0;
+        return (L->dead || L->t_revive > R->t_hs) ? td_level_toe_off(s, t, R, TD_RIGHT, out) : 0;
+    }
     return 0;
 }
 
