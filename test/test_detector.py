@@ -1207,7 +1207,7 @@ def test_with_one_insole_dead_an_ascent_ends_when_the_live_stance_thigh_goes_bac
         assert abs(out[1].t_s - clean[0].t_s) <= 0.2, (leg, out[1], clean)
         features.add(out[1].feature)
         if out[1].feature == "stance_min":
-            assert out[1].leg != leg and out[1].value <= -14.0 and out[1].threshold == -14.0
+            assert out[1].leg != leg and out[1].value <= -15.0 and out[1].threshold == -15.0
     assert "stance_min" in features, features
 
 

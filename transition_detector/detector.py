@@ -62,7 +62,7 @@ _GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this lar
 _MHF_MIN_RISE_DEG = 5.0  # a swing's flexion peak stands this far above the stance's lowest angle (a swing: 15-60)
 #: in an ascent with the other insole dead, a stance thigh this far behind the level step's cut (at
 #: ``level_contra_ascent_deg - 3``) walks on the level: a stair stance keeps the trailing thigh near vertical
-_STANCE_MIN_MARGIN_DEG = 3.0
+_STANCE_MIN_MARGIN_DEG = 4.0
 #: at a sit crossing neither thigh moves faster than this many times the other's speed plus the slack (every
 #: sit-down and stand-up crossing of the synthetic and independent generators, faults or none: at most 2 deg/s
 #: over 4 times; a swing beside a dead insole: 206 against 12 deg/s)
@@ -268,8 +268,7 @@ class _Leg:
                     self.theta_hs = tf
                     self.rom = self.smax - self.smin  # this stride: stance extension to swing flexion
                     self.smin = tf
-                else:  # too short for a swing: no heel strike, and no MHF either
-                    self.fast = False
+                # (too short for a swing: no heel strike; a flexion under way still gives its peak as the MHF)
                 self.contact = True
                 self.t_change = t
                 self.stance_moved = False
@@ -912,8 +911,8 @@ class Detector:
         step below the other, so its thigh stays near vertical all stance (-11 deg at most, synthetic; -7,
         independent generator); on the level it goes back past the cut at the other foot's landing, the heel
         strike the dead insole cannot show (-17 to -24 deg)."""
-        x = (leg.tf - leg.ref) / self._scale
-        cut = self._level_contra[Mode.STAIR_ASCENT] - _STANCE_MIN_MARGIN_DEG
+        x = leg.tf - leg.ref  # not scaled by the adaptation: a short-strided wearer's stair stance would read as far
+        cut = self._level_contra[Mode.STAIR_ASCENT] - _STANCE_MIN_MARGIN_DEG  # back as a level one
         if x <= cut and not (self._one_step and leg.t_change <= self._t_last):
             return self._fire(t_s, Mode.WALK, leg.name, "stance_min", x, cut,
                               f"level step (stance_min at {leg.name} stance)")
@@ -953,15 +952,19 @@ class Detector:
         rise = ev & _RISE
         ev &= ~(_CROSS | _RISE)
         d = leg.tf - other.tf
-        # both thighs move the same way (a stair step moves them apart), and alike: with both feet planted the
-        # pelvis turns both thighs, a swing moves one alone (a dead insole read "may be loaded" let a swing's
-        # crossing through: W->S at ICF-3 206 deg/s, the stance thigh at 12)
-        lv = abs(leg.v)
-        ov = abs(other.v)
+        # both thighs move the same way (a stair step moves them apart); and flexing beside a dead insole, alike:
+        # with both feet planted the pelvis turns both thighs, a swing moves one alone (a dead insole read "may be
+        # loaded" and let a swing's crossing through: W->S at ICF-3 206 deg/s, the stance thigh at 12)
         if not (-self._split <= d <= self._split and -self._sit_rate <= leg.v <= self._sit_rate
-                and leg.v * other.v > 0.0 and lv <= _SIT_SPEED_RATIO * ov + _SIT_SPEED_SLACK_DPS
-                and ov <= _SIT_SPEED_RATIO * lv + _SIT_SPEED_SLACK_DPS):
+                and leg.v * other.v > 0.0):
             return ev
+        if (leg.dead or other.dead) and leg.v > 0.0 and other.tf < other._b:
+            # (a sit-down's crossing; with both insoles live the double support keeps swings out, and a thigh that
+            # follows the other one, already past the boundary, onto the seat is no swing)
+            lv = abs(leg.v)
+            ov = abs(other.v)
+            if lv > _SIT_SPEED_RATIO * ov + _SIT_SPEED_SLACK_DPS or ov > _SIT_SPEED_RATIO * lv + _SIT_SPEED_SLACK_DPS:
+                return ev
         if cross and (leg.contact or leg.dead) and (other.contact or other.dead) and \
                 t_s - max(-_INF if leg.dead else leg.t_change, -_INF if other.dead else other.t_change) >= self._sit_ds:
             # (both insoles dead: the thighs alone, together, the same way and slowly; refusing it read the sit-down
@@ -1204,7 +1207,9 @@ class Detector:
             insort(self._strides, leg.rom)
             if len(self._strides) > 2 * _ADAPT_KEEP:
                 del self._strides[::2]  # keep a bounded, still-sorted sample
-            for f, x in (("icf1", leg.theta_mhf - leg.ref), ("icf2", leg.theta_mhf - leg.theta_hs)):
+            # (a swing still flexing at its heel strike has its MHF to come: its peak so far stands for it here)
+            peak = leg.smax if leg.fast and not leg.mhf_done else leg.theta_mhf
+            for f, x in (("icf1", peak - leg.ref), ("icf2", peak - leg.theta_hs)):
                 if x == x:
                     hist = self._walk_hi[f]
                     insort(hist, x)

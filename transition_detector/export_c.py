@@ -579,7 +579,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
 #define TD_SIT_SPEED_RATIO 4.0 /* detector._SIT_SPEED_RATIO */
 #define TD_SIT_SPEED_SLACK_DPS 60.0 /* detector._SIT_SPEED_SLACK_DPS */
-#define TD_STANCE_MIN_MARGIN_DEG 3.0 /* detector._STANCE_MIN_MARGIN_DEG */
+#define TD_STANCE_MIN_MARGIN_DEG 4.0 /* detector._STANCE_MIN_MARGIN_DEG */
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
@@ -725,9 +725,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
                 g->theta_hs = tf;
                 g->rom = g->smax - g->smin;
                 g->smin = tf;
-            } else { /* too short for a swing: no heel strike, and no MHF either */
-                g->fast = 0;
-            }
+            } /* too short for a swing: no heel strike; a flexion under way still gives its peak as the MHF */
             g->contact = 1;
             g->t_change = t;
             g->stance_moved = 0;
@@ -878,7 +876,7 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
 /* _Detector._level_stance: in an ascent with the other insole dead, a stance thigh back past the level cut less
    TD_STANCE_MIN_MARGIN_DEG is on the level */
 static int td_level_stance(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
-    double x = (g->tf - g->ref) / s->scale;
+    double x = g->tf - g->ref; /* not scaled by the adaptation */
     double cut = P_LEVEL_SA - TD_STANCE_MIN_MARGIN_DEG;
     if (x <= cut && !(P_ONE_STEP && g->t_change <= s->t_last))
         return td_fire(s, t, TD_WALK, leg, TD_F_STANCE_MIN, x, cut, out);
@@ -916,9 +914,12 @@ static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
     double lv = g->v < 0.0 ? -g->v : g->v, ov = o->v < 0.0 ? -o->v : o->v; /* Python abs() */
     ev &= ~(TD_CROSS | TD_RISE);
     d = g->tf - o->tf;
-    /* the same way, and alike (TD_SIT_SPEED_RATIO, TD_SIT_SPEED_SLACK_DPS) */
-    if (!(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0
-          && lv <= TD_SIT_SPEED_RATIO * ov + TD_SIT_SPEED_SLACK_DPS && ov <= TD_SIT_SPEED_RATIO * lv + TD_SIT_SPEED_SLACK_DPS))
+    if (!(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0))
+        return ev;
+    /* flexing beside a dead insole, both thighs alike (TD_SIT_SPEED_RATIO, TD_SIT_SPEED_SLACK_DPS), unless the other
+       thigh is already past the boundary */
+    if ((g->dead || o->dead) && g->v > 0.0 && o->tf < o->b
+        && (lv > TD_SIT_SPEED_RATIO * ov + TD_SIT_SPEED_SLACK_DPS || ov > TD_SIT_SPEED_RATIO * lv + TD_SIT_SPEED_SLACK_DPS))
         return ev;
     if (cross && (g->contact || g->dead) && (o->contact || o->dead)) {
         a = g->dead ? -INFINITY : g->t_change;
@@ -1058,7 +1059,7 @@ static void td_insort(double *a, int *n, double x) {
 
 static void td_adapt(td_state *s, int evl, int evr) {
     td_leg *L = &s->left, *R = &s->right, *g;
-    double rom, scale, r, x, q95, c, span;
+    double rom, scale, r, x, q95, c, span, peak;
     int i, ev, n;
     if (s->mode != TD_WALK || s->stale)
         return;
@@ -1070,10 +1071,11 @@ static void td_adapt(td_state *s, int evl, int evr) {
         if (!(g->contra_hs <= TD_LEVEL_CONTRA_DEG * s->scale))
             continue;
         td_insort(s->strides, &s->n_strides, g->rom);
-        x = g->theta_mhf - g->ref;
+        peak = g->fast && !g->mhf_done ? g->smax : g->theta_mhf; /* an MHF still to come: its peak so far */
+        x = peak - g->ref;
         if (x == x)
             td_insort(s->hist[0], &s->n_hist[0], x);
-        x = g->theta_mhf - g->theta_hs;
+        x = peak - g->theta_hs;
         if (x == x)
             td_insort(s->hist[1], &s->n_hist[1], x);
     }
