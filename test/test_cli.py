@@ -157,7 +157,8 @@ def test_robustness_and_crossval_commands(tmp_path):
     assert {row["shift_s"] for row in doc["timing_curve"]} >= {-0.05, 0.0, 0.05}
     assert (out / "timing_curve.png").stat().st_size > 1000 and "stuck_insole" in (out / "faults.md").read_text()
     # a labelled CSV is a data set of its own, beside the synthetic subjects
-    assert set(doc["datasets"]) == {"synthetic", "recordings"} and doc["datasets"]["recordings"]["recordings"] == ["walk1"]
+    assert set(doc["datasets"]) == {"synthetic", "recordings"}
+    assert doc["datasets"]["recordings"]["recordings"] == ["walk1"]
     assert "| recordings | stuck_insole |" in r.stdout
     r = subprocess.run([sys.executable, "-m", "transition_detector.cli", "crossval", *walks, "--synthetic", "4",
                         "--shifts", "0", "--quiet", "--json", str(tmp_path / "cv.json")],

@@ -1191,7 +1191,7 @@ def test_a_dead_insoles_swing_peak_is_its_own_after_the_higher_stair_swings(seed
 def test_with_one_insole_dead_an_ascent_ends_when_the_live_stance_thigh_goes_back_past_the_level_cut(seed):
     """The foot that steps off the top stair onto the level has a dead insole: no heel strike, so the level step
     (the other thigh at that heel strike) cannot read.  The live foot's stance can: on a stair its thigh stays near
-    vertical (its foot a step below the other), on the level it goes back past the cut less 3 deg.  Without this
+    vertical (its foot a step below the other), on the level it goes back past the cut less 4 deg.  Without this
     the ascent ran on to the live leg's next swing, 1.5-1.9 s after the label on the independent generator."""
     from conftest import ascent_course
 
@@ -1249,3 +1249,43 @@ def test_a_dead_insole_that_reads_again_as_its_foot_lands_on_the_floor_still_let
         bad = faults.zero_insole(rec, leg, t_walk - 4.0, float(t[i]))  # reads again at that heel strike
         exits = [tr for tr in replay(bad, Detector.from_yaml()).transitions if tr.name == "stair_descent_to_walk"]
         assert len(exits) == 1 and abs(exits[0].t_s - clean[0].t_s) <= 0.2, (leg, exits, clean)
+
+
+def test_a_stride_whose_mhf_comes_after_its_heel_strike_still_teaches_the_adaptation():
+    """With contacts seen 100 ms early most heel strikes come while the thigh still flexes, and the MHF is read
+    after them.  The adaptation learns at the heel strike: such a stride gives its peak so far (what the MHF at
+    the heel strike used to be), or 28 of 39 level strides would be missing from the wearer's walking-side
+    history and the scale would fall to the early contacts' shortened stride range (0.99 -> 0.79 on a helper's
+    subject: a level step then read above the W->SA cut)."""
+    from transition_detector import faults
+
+    rec = simulate("stand:2,walk:40,stand:2", Subject(name="a", rate_hz=200.0), seed=4)
+    seen = []
+    for r in (rec, faults.shift_contacts(rec, -0.1)):
+        det = Detector.from_yaml()
+        for row in r.rows():
+            det.update(*row)
+        seen.append((len(det._strides), {k: len(v) for k, v in det._walk_hi.items()}))
+    assert seen[0][0] >= 30 and seen[1] == seen[0], seen
+
+
+@pytest.mark.parametrize("lag_s", [0.3, 0.5])
+def test_a_sit_down_whose_second_thigh_follows_late_is_still_a_sit_down(lag_s):
+    """One thigh goes down onto the seat first, the other follows 0.3-0.5 s later (a common asymmetric sit): at
+    the first thigh's crossing the other is still 20-30 deg behind, at the second's the first is already seated,
+    and the split gate refused both, so the wearer sat in walk mode and the stand-up was lost too (3 of 6 and
+    6 of 6 missed).  With both insoles live, a thigh crossing down onto the seat beside one already on it is a
+    sit-down: both feet carry the body for `sit_min_double_support_s`, which no swing does."""
+    from transition_detector.recording import Recording
+
+    for seed in range(6):
+        rec = simulate("stand:2,walk:4,stand:1,sit:5,stand:2", Subject(name="s", rate_hz=200.0), seed=seed)
+        t = rec.t_s
+        t_sit = t[np.flatnonzero(rec.mode == int(Mode.SIT))[0]]
+        th = rec.thigh_right_deg.copy()
+        m = (t >= t_sit) & (t <= t_sit + 3.0)
+        th[m] = np.interp(t[m] - lag_s, t, rec.thigh_right_deg)
+        r = Recording(t, rec.thigh_left_deg, th, rec.load_left_n, rec.load_right_n, mode=rec.mode, name="lag")
+        out = replay(r, Detector.from_yaml()).transitions
+        assert [tr.name for tr in out] == ["walk_to_sit", "sit_to_walk"], (seed, out)
+        assert 0.0 < out[0].t_s - t_sit <= 1.5, (seed, out[0].t_s - t_sit)

@@ -229,7 +229,8 @@ def test_labelled_recordings_are_a_data_set_after_the_others_whose_perturbations
               jitter_s=(0.025,), jitter_only_s=(), kinds=("zero_insole",))
     alone = R.run_robustness(out_dir=tmp_path / "a", **kw)
     both = R.run_robustness(out_dir=tmp_path / "b", recording_paths=[p], **kw)
-    assert list(both["datasets"]) == ["synthetic", "recordings"] and both["datasets"]["recordings"]["recordings"] == ["w"]
+    assert list(both["datasets"]) == ["synthetic", "recordings"]
+    assert both["datasets"]["recordings"]["recordings"] == ["w"]
     assert both["datasets"]["recordings"]["labelled_transitions"] == 2
     syn = [r for r in both["timing_curve"] if r["dataset"] == "synthetic"]
     assert [(r["false"], r["detected"], r["edges"]) for r in syn] == \
@@ -237,6 +238,13 @@ def test_labelled_recordings_are_a_data_set_after_the_others_whose_perturbations
     assert "| recordings | zero_insole |" in both["fault_table"]
     with pytest.raises(Exception, match="missing.csv: cannot open"):
         R.run_robustness(out_dir=tmp_path / "c", recording_paths=[tmp_path / "missing.csv"], **kw)
+    from transition_detector.recording import Recording, read_csv
+
+    r = read_csv(p)
+    write_csv(Recording(r.t_s, r.thigh_left_deg, r.thigh_right_deg, r.load_left_n, r.load_right_n, name="u"),
+              tmp_path / "unlabelled.csv")
+    with pytest.raises(ValueError, match="unlabelled.csv: no labels"):  # every detection would be "false"
+        R.run_robustness(out_dir=tmp_path / "d", recording_paths=[tmp_path / "unlabelled.csv"], **kw)
 
 
 TRIALS = camargo_trials()

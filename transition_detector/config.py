@@ -147,7 +147,8 @@ PARAMETERS: dict[str, ParamSpec] = {
     "level_contra_ascent_deg": ParamSpec(
         -11.0, -60.0, 60.0, "deg",
         "the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level "
-        "ground 14+); -60 = off",
+        "ground 14+); 4 deg below it is also the stance_min cut that ends an ascent while one foot's heel strikes "
+        "go unseen (a dead insole); -60 = off",
     ),
     "stair_hysteresis_deg": ParamSpec(
         3.0, 0.0, 30.0, "deg",

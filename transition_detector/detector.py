@@ -60,8 +60,9 @@ _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a 
 CLOCK_BACK_S = 0.1
 _GAIT_STRIDE_DEG = 10.0  # a stride (stance extension to swing flexion) this large is gait, not a foot shuffle
 _MHF_MIN_RISE_DEG = 5.0  # a swing's flexion peak stands this far above the stance's lowest angle (a swing: 15-60)
-#: in an ascent with the other insole dead, a stance thigh this far behind the level step's cut (at
-#: ``level_contra_ascent_deg - 3``) walks on the level: a stair stance keeps the trailing thigh near vertical
+#: in an ascent while the other foot's heel strikes go unseen, a stance thigh this far behind the level step's cut
+#: (at ``level_contra_ascent_deg - 4``, unscaled) walks on the level: a stair stance keeps the trailing thigh near
+#: vertical
 _STANCE_MIN_MARGIN_DEG = 4.0
 #: at a sit crossing neither thigh moves faster than this many times the other's speed plus the slack (every
 #: sit-down and stand-up crossing of the synthetic and independent generators, faults or none: at most 2 deg/s
@@ -220,21 +221,8 @@ class _Leg:
         self.v = v
         self.raw = theta
         ev = 0
-        if self.dead:  # no usable load: MHF from the thigh alone (a new swing once it extends again), no HS
-            if not self.mhf_done:
-                if tf > self.smax or (v < 0.0 and not self.fast):  # follow the extension down to the swing's start
-                    self.smax = tf
-                if v > self._vmin:
-                    self.fast = True
-                elif v <= 0.0 and self.fast:
-                    ev = _MHF
-                    self.mhf_done = True
-                    self.theta_mhf = self.smax
-            elif v < -self._vmin:
-                self.mhf_done = False
-                self.fast = False
-                self.smax = tf
-                self.t_swing = t
+        if self.dead:
+            ev = self._dead_step(t, tf, v)
         elif self.contact:
             if tf < self.smin:
                 self.smin = tf
@@ -246,7 +234,7 @@ class _Leg:
                     self.mhf_done = True
                     self.theta_mhf = self.smax
             if load < self._off and t - self.t_change >= self._min_stance:
-                ev = self._toe_off(t, tf)
+                ev |= self._toe_off(t, tf)
         else:
             if tf > self.smax:
                 self.smax = tf
@@ -273,6 +261,24 @@ class _Leg:
                 self.t_change = t
                 self.stance_moved = False
         return ev | self._crossings(t, tf, theta, load)
+
+    def _dead_step(self, t: float, tf: float, v: float) -> int:
+        """No usable load: the MHF from the thigh alone (a new swing once it extends again), no HS."""
+        if not self.mhf_done:
+            if tf > self.smax or (v < 0.0 and not self.fast):  # follow the extension down to the swing's start
+                self.smax = tf
+            if v > self._vmin:
+                self.fast = True
+            elif v <= 0.0 and self.fast:
+                self.mhf_done = True
+                self.theta_mhf = self.smax
+                return _MHF
+        elif v < -self._vmin:
+            self.mhf_done = False
+            self.fast = False
+            self.smax = tf
+            self.t_swing = t
+        return 0
 
     def _toe_off(self, t: float, tf: float) -> int:
         """The foot leaves the ground: a swing begins."""
@@ -805,12 +811,10 @@ class Detector:
             tr = self._seat_off(t_s, ll, lr)
             if tr is not None:
                 return tr
-        if self._mode is Mode.STAIR_ASCENT:  # a live stance while the other foot's heel strikes go unseen
-            for leg, other in ((left, right), (right, left)):
-                if leg.contact and not leg.dead and (other.dead or other.t_revive > leg.t_change):
-                    tr = self._level_stance(t_s, leg)
-                    if tr is not None:
-                        return tr
+        if self._mode is Mode.STAIR_ASCENT:
+            tr = self._level_stance(t_s, left, right) or self._level_stance(t_s, right, left)
+            if tr is not None:
+                return tr
         if self._pend is not None:
             tr = self._confirm_descent(t_s, evl, evr)
             if tr is not None:
@@ -895,8 +899,8 @@ class Detector:
     def _level_toe_off(self, t_s: float, leg: _Leg) -> Transition | None:
         """In a descent, a foot leaves a stair with its thigh flexed (the body is lowered over it); a foot
         that leaves the ground with its thigh behind the standing angle walked on the level: back to walk.
-        It reads one foot and its own thigh, so it ends a descent when the other insole is dead, and only
-        then: at a real trailing toe-off the thigh can come near vertical (the pelvis already over the lower
+        It reads one foot and its own thigh, so it ends a descent while the other foot's heel strikes go unseen
+        (its insole dead, or read again during this stance), and only then: at a real trailing toe-off the thigh can come near vertical (the pelvis already over the lower
         step), much closer to the cut than at the other foot's heel strike, which the level step reads.
         """
         x = (leg.theta_to - leg.ref) / self._scale
@@ -906,11 +910,13 @@ class Detector:
                               f"level step (to_angle at {leg.name} toe-off)")
         return None
 
-    def _level_stance(self, t_s: float, leg: _Leg) -> Transition | None:
-        """In an ascent with the other insole dead, ``leg`` (live) stands: the trailing foot on a stair stands a
-        step below the other, so its thigh stays near vertical all stance (-11 deg at most, synthetic; -7,
+    def _level_stance(self, t_s: float, leg: _Leg, other: _Leg) -> Transition | None:
+        """In an ascent while the other foot's heel strikes go unseen (its insole dead, or read again during this
+        stance), ``leg`` (live) stands: the trailing foot on a stair stands a step below the other, so its thigh stays near vertical all stance (-11 deg at most, synthetic; -7,
         independent generator); on the level it goes back past the cut at the other foot's landing, the heel
         strike the dead insole cannot show (-17 to -24 deg)."""
+        if not (leg.contact and not leg.dead and (other.dead or other.t_revive > leg.t_change)):
+            return None
         x = leg.tf - leg.ref  # not scaled by the adaptation: a short-strided wearer's stair stance would read as far
         cut = self._level_contra[Mode.STAIR_ASCENT] - _STANCE_MIN_MARGIN_DEG  # back as a level one
         if x <= cut and not (self._one_step and leg.t_change <= self._t_last):
@@ -955,8 +961,11 @@ class Detector:
         # both thighs move the same way (a stair step moves them apart); and flexing beside a dead insole, alike:
         # with both feet planted the pelvis turns both thighs, a swing moves one alone (a dead insole read "may be
         # loaded" and let a swing's crossing through: W->S at ICF-3 206 deg/s, the stance thigh at 12)
-        if not (-self._split <= d <= self._split and -self._sit_rate <= leg.v <= self._sit_rate
-                and leg.v * other.v > 0.0):
+        if 0.0 < leg.v <= self._sit_rate and other.tf >= other._b and other.v > -self._quiet_v \
+                and not (leg.dead or other.dead):
+            pass  # a thigh following the other one, already on the seat, down onto it (both feet really down)
+        elif not (-self._split <= d <= self._split and -self._sit_rate <= leg.v <= self._sit_rate
+                  and leg.v * other.v > 0.0):
             return ev
         if (leg.dead or other.dead) and leg.v > 0.0 and other.tf < other._b:
             # (a sit-down's crossing; with both insoles live the double support keeps swings out, and a thigh that

@@ -699,7 +699,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             g->smax = tf;
             g->theta_mhf = NAN;
             g->theta_to = tf;
-            ev = TD_TO;
+            ev |= TD_TO;
         }
     } else {
         if (tf > g->smax)
@@ -873,8 +873,8 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
     return 0;
 }
 
-/* _Detector._level_stance: in an ascent with the other insole dead, a stance thigh back past the level cut less
-   TD_STANCE_MIN_MARGIN_DEG is on the level */
+/* Detector._level_stance: in an ascent while the other foot's heel strikes go unseen (its insole dead or read
+   again during this stance), a stance thigh back past the level cut less TD_STANCE_MIN_MARGIN_DEG is level */
 static int td_level_stance(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
     double x = g->tf - g->ref; /* not scaled by the adaptation */
     double cut = P_LEVEL_SA - TD_STANCE_MIN_MARGIN_DEG;
@@ -914,12 +914,16 @@ static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
     double lv = g->v < 0.0 ? -g->v : g->v, ov = o->v < 0.0 ? -o->v : o->v; /* Python abs() */
     ev &= ~(TD_CROSS | TD_RISE);
     d = g->tf - o->tf;
-    if (!(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0))
+    if (0.0 < g->v && g->v <= P_SIT_RATE && o->tf >= o->b && o->v > -P_QUIET_V && !(g->dead || o->dead)) {
+        /* a thigh following the other one, already on the seat, down onto it (both feet really down) */
+    } else if (!(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0)) {
         return ev;
+    }
     /* flexing beside a dead insole, both thighs alike (TD_SIT_SPEED_RATIO, TD_SIT_SPEED_SLACK_DPS), unless the other
        thigh is already past the boundary */
     if ((g->dead || o->dead) && g->v > 0.0 && o->tf < o->b
-        && (lv > TD_SIT_SPEED_RATIO * ov + TD_SIT_SPEED_SLACK_DPS || ov > TD_SIT_SPEED_RATIO * lv + TD_SIT_SPEED_SLACK_DPS))
+        && (lv > TD_SIT_SPEED_RATIO * ov + TD_SIT_SPEED_SLACK_DPS
+            || ov > TD_SIT_SPEED_RATIO * lv + TD_SIT_SPEED_SLACK_DPS))
         return ev;
     if (cross && (g->contact || g->dead) && (o->contact || o->dead)) {
         a = g->dead ? -INFINITY : g->t_change;

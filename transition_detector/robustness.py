@@ -716,6 +716,9 @@ def _load_datasets(camargo_paths: Sequence[Path], synthetic_n: int, seed: int,
         data["synthetic"] = list(synthetic_population(synthetic_n, seed))
     if recording_paths:
         data["recordings"] = [load_input(Path(p)) for p in recording_paths]
+        for p, rec in zip(recording_paths, data["recordings"]):
+            if rec.mode is None:  # every detection would count as false
+                raise ValueError(f"{p}: no labels (a mode column): robustness scores against the labels")
     if not data:
         raise ValueError("run_robustness: no recordings (no Camargo trials found and synthetic_n = 0)")
     return data
@@ -799,17 +802,9 @@ def run_robustness(
     seconds = {"load": round(t_load, 2), "timing_curve": round(t_curve, 2), "faults": round(t_faults, 2)}
     files["json"] = str(out / "robustness.json")
     seconds["total"] = round(time.perf_counter() - t_all, 2)
-    result = {
-        "config": config_source,
-        "window_s": list(window),
-        "seed": seed,
-        "datasets": sets,
-        "fault_reporting": bool(getattr(probe, "active_faults", None) is not None),
-        "timing_curve": curve,
-        "faults": frows,
-        "seconds": seconds,
-        "files": files,
-    }
+    result = {"config": config_source, "window_s": list(window), "seed": seed, "datasets": sets,
+              "fault_reporting": bool(getattr(probe, "active_faults", None) is not None), "timing_curve": curve,
+              "faults": frows, "seconds": seconds, "files": files}
     write_json_atomic(_clean_json(result), out / "robustness.json")
     result["timing_table"] = ctable
     result["fault_table"] = ftable
