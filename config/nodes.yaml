@@ -119,7 +119,7 @@ transition_detector:
     descent_confirm_s: 0.6
     # in stair descent, a heel strike with the other thigh this far or more behind its standing angle (the trailing foot no longer on a higher step: a level step) returns to walk, whatever ICF-2 says (a late exit when the paper's SD->W missed the bottom step); -60 = off [deg]
     level_contra_deg: -5.0
-    # the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level ground 14+); -60 = off [deg]
+    # the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level ground 14+); 4 deg below it is also the stance_min cut that ends an ascent while one foot's heel strikes go unseen (a dead insole); -60 = off [deg]
     level_contra_ascent_deg: -11.0
     # a stair exit on the paper's feature (SA->W on ICF-1, SD->W on ICF-2) also needs the feature this far on the walking side of the entry cut (no flip-flop of one noisy feature around one cut) [deg]
     stair_hysteresis_deg: 3.0
