@@ -94,3 +94,36 @@ def stuck_mid_swing_on_stairs(rec):
     i0 = (i_to + i_pk) // 2
     assert th[i_pk] - th[i0] > 5.0  # the thigh still has far to flex
     return faults.stuck_insole(rec, "right", float(rec.t_s[i0]), value_n=float(np.max(load)) * 0.5)
+
+
+def late_following_sit(seed, lag_s):
+    """A 200 Hz walk, stop and sit whose right thigh follows the left one down onto the seat ``lag_s`` late:
+    ``(recording, onset of the sit-down)``."""
+    import numpy as np
+
+    from transition_detector.modes import Mode
+    from transition_detector.recording import Recording
+    from transition_detector.synth import Subject, simulate
+
+    rec = simulate("stand:2,walk:4,stand:1,sit:5,stand:2", Subject(name="s", rate_hz=200.0), seed=seed)
+    t = rec.t_s
+    t_sit = t[np.flatnonzero(rec.mode == int(Mode.SIT))[0]]
+    th = rec.thigh_right_deg.copy()
+    m = (t >= t_sit) & (t <= t_sit + 3.0)
+    th[m] = np.interp(t[m] - lag_s, t, rec.thigh_right_deg)
+    return Recording(t, rec.thigh_left_deg, th, rec.load_left_n, rec.load_right_n, mode=rec.mode, name="lag"), t_sit
+
+
+def revive_at_landing(rec, leg):
+    """``rec`` (a descent) with ``leg``'s insole reading zero from 4 s before the flight ends until that foot's
+    first heel strike from 0.3 s before it, where it reads again."""
+    import numpy as np
+
+    from transition_detector import faults
+    from transition_detector.modes import Mode
+
+    t = rec.t_s
+    t_walk = t[np.flatnonzero(rec.mode == int(Mode.STAIR_DESCENT))[-1] + 1]
+    load = getattr(rec, f"load_{leg}_n")
+    i = next(i for i in range(1, len(t)) if load[i - 1] < 40.0 <= load[i] and t[i] > t_walk - 0.3)
+    return faults.zero_insole(rec, leg, t_walk - 4.0, float(t[i]))

@@ -1237,16 +1237,12 @@ def test_a_dead_insole_that_reads_again_as_its_foot_lands_on_the_floor_still_let
     foot lands off the last stair, the level step never sees that landing, and with both insoles live again the
     other foot's toe-off did not judge it either: the descent ran on to the paper's ICF-2 exit a step later
     (0.52-0.55 s).  The toe-off still judges a stance in which the other foot's heel strikes went unseen."""
-    rec = simulate("stand:2,walk:6,stairs_down:8,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=seed)
-    from transition_detector import faults
+    from conftest import revive_at_landing
 
-    t = rec.t_s
-    t_walk = t[np.flatnonzero(rec.mode == int(Mode.STAIR_DESCENT))[-1] + 1]
+    rec = simulate("stand:2,walk:6,stairs_down:8,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=seed)
     clean = [tr for tr in replay(rec, Detector.from_yaml()).transitions if tr.name == "stair_descent_to_walk"]
     for leg in ("left", "right"):
-        load = getattr(rec, f"load_{leg}_n")
-        i = next(i for i in range(1, len(t)) if load[i - 1] < 40.0 <= load[i] and t[i] > t_walk - 0.3)
-        bad = faults.zero_insole(rec, leg, t_walk - 4.0, float(t[i]))  # reads again at that heel strike
+        bad = revive_at_landing(rec, leg)  # reads again at its heel strike off the last stair
         exits = [tr for tr in replay(bad, Detector.from_yaml()).transitions if tr.name == "stair_descent_to_walk"]
         assert len(exits) == 1 and abs(exits[0].t_s - clean[0].t_s) <= 0.2, (leg, exits, clean)
 
@@ -1276,16 +1272,10 @@ def test_a_sit_down_whose_second_thigh_follows_late_is_still_a_sit_down(lag_s):
     and the split gate refused both, so the wearer sat in walk mode and the stand-up was lost too (3 of 6 and
     6 of 6 missed).  With both insoles live, a thigh crossing down onto the seat beside one already on it is a
     sit-down: both feet carry the body for `sit_min_double_support_s`, which no swing does."""
-    from transition_detector.recording import Recording
+    from conftest import late_following_sit
 
     for seed in range(6):
-        rec = simulate("stand:2,walk:4,stand:1,sit:5,stand:2", Subject(name="s", rate_hz=200.0), seed=seed)
-        t = rec.t_s
-        t_sit = t[np.flatnonzero(rec.mode == int(Mode.SIT))[0]]
-        th = rec.thigh_right_deg.copy()
-        m = (t >= t_sit) & (t <= t_sit + 3.0)
-        th[m] = np.interp(t[m] - lag_s, t, rec.thigh_right_deg)
-        r = Recording(t, rec.thigh_left_deg, th, rec.load_left_n, rec.load_right_n, mode=rec.mode, name="lag")
+        r, t_sit = late_following_sit(seed, lag_s)
         out = replay(r, Detector.from_yaml()).transitions
         assert [tr.name for tr in out] == ["walk_to_sit", "sit_to_walk"], (seed, out)
         assert 0.0 < out[0].t_s - t_sit <= 1.5, (seed, out[0].t_s - t_sit)

@@ -424,24 +424,17 @@ def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_the_same(lib)
 
 
 def test_an_insole_that_reads_again_as_its_foot_lands_off_the_stairs_is_the_same(lib):
+    from conftest import revive_at_landing
+
     rec = synth.simulate("stand:2,walk:6,stairs_down:8,walk:6,stand:2", synth.Subject(name="d", rate_hz=200.0), seed=0)
-    t, load = rec.t_s, rec.load_left_n
-    t_walk = t[np.flatnonzero(rec.mode == int(Mode.STAIR_DESCENT))[-1] + 1]
-    i = next(i for i in range(1, len(t)) if load[i - 1] < 40.0 <= load[i] and t[i] > t_walk - 0.3)
-    trs = _assert_same(_rows(faults.zero_insole(rec, "left", t_walk - 4.0, float(t[i]))), Detector.from_yaml(),
-                       CDetector(lib), "insole reads again at the landing off the stairs")
+    trs = _assert_same(_rows(revive_at_landing(rec, "left")), Detector.from_yaml(), CDetector(lib),
+                       "insole reads again at the landing off the stairs")
     assert FEATURE_IDS["to_angle"] in {t[4] for t in trs}
 
 
 def test_a_sit_down_whose_second_thigh_follows_late_is_the_same(lib):
-    from transition_detector.recording import Recording
+    from conftest import late_following_sit
 
-    rec = synth.simulate("stand:2,walk:4,stand:1,sit:5,stand:2", synth.Subject(name="s", rate_hz=200.0), seed=0)
-    t = rec.t_s
-    t_sit = t[np.flatnonzero(rec.mode == int(Mode.SIT))[0]]
-    th = rec.thigh_right_deg.copy()
-    m = (t >= t_sit) & (t <= t_sit + 3.0)
-    th[m] = np.interp(t[m] - 0.5, t, rec.thigh_right_deg)
-    r = Recording(t, rec.thigh_left_deg, th, rec.load_left_n, rec.load_right_n, mode=rec.mode, name="lag")
+    r, _ = late_following_sit(0, 0.5)
     trs = _assert_same(_rows(r), Detector.from_yaml(), CDetector(lib), "a sit-down whose second thigh follows late")
     assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)]

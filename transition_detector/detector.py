@@ -196,6 +196,11 @@ class _Leg:
         self.fast = False
         self.smax = self.tf
 
+    def unseen_since(self, t: float) -> bool:
+        """Whether this foot's heel strikes may have gone unseen since ``t``: its insole is dead, or read again
+        after ``t`` (``revive`` gives no heel strike)."""
+        return self.dead or self.t_revive > t
+
     def revive(self, t: float, load: float) -> None:
         """The insole reads again: take its contact from the load now, without an event (a fault
         that ends mid-stance is not a heel strike; its swing's MHF is not this stance's).  A foot that
@@ -859,7 +864,7 @@ class Detector:
                 return tr
         if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO:
             leg, other = (left, right) if evl & _TO else (right, left)
-            if other.dead or other.t_revive > leg.t_hs:  # the other foot's heel strikes unseen in this stance
+            if other.unseen_since(leg.t_hs):  # the other foot's heel strikes unseen in the stance this toe-off ends
                 return self._level_toe_off(t_s, leg)
         return None
 
@@ -900,9 +905,9 @@ class Detector:
         """In a descent, a foot leaves a stair with its thigh flexed (the body is lowered over it); a foot
         that leaves the ground with its thigh behind the standing angle walked on the level: back to walk.
         It reads one foot and its own thigh, so it ends a descent while the other foot's heel strikes go unseen
-        (its insole dead, or read again during this stance), and only then: at a real trailing toe-off the thigh can come near vertical (the pelvis already over the lower
-        step), much closer to the cut than at the other foot's heel strike, which the level step reads.
-        """
+        (its insole dead, or read again during this stance), and only then: at a real trailing toe-off the thigh
+        can come near vertical (the pelvis already over the lower step), much closer to the cut than at the other
+        foot's heel strike, which the level step reads."""
         x = (leg.theta_to - leg.ref) / self._scale
         cut = self._level_contra[Mode.STAIR_DESCENT]
         if x <= cut and not (self._one_step and leg.t_hs <= self._t_last):
@@ -912,10 +917,11 @@ class Detector:
 
     def _level_stance(self, t_s: float, leg: _Leg, other: _Leg) -> Transition | None:
         """In an ascent while the other foot's heel strikes go unseen (its insole dead, or read again during this
-        stance), ``leg`` (live) stands: the trailing foot on a stair stands a step below the other, so its thigh stays near vertical all stance (-11 deg at most, synthetic; -7,
-        independent generator); on the level it goes back past the cut at the other foot's landing, the heel
-        strike the dead insole cannot show (-17 to -24 deg)."""
-        if not (leg.contact and not leg.dead and (other.dead or other.t_revive > leg.t_change)):
+        stance), ``leg`` (live) stands: the trailing foot on a stair stands a step below the other, so its thigh
+        stays near vertical all stance (-12 deg at most, synthetic populations; -7, independent generator); on the
+        level it goes back past the cut at the other foot's landing, the heel strike the dead insole cannot show
+        (-17 to -24 deg)."""
+        if not (leg.contact and not leg.dead and other.unseen_since(leg.t_change)):
             return None
         x = leg.tf - leg.ref  # not scaled by the adaptation: a short-strided wearer's stair stance would read as far
         cut = self._level_contra[Mode.STAIR_ASCENT] - _STANCE_MIN_MARGIN_DEG  # back as a level one
@@ -958,22 +964,20 @@ class Detector:
         rise = ev & _RISE
         ev &= ~(_CROSS | _RISE)
         d = leg.tf - other.tf
-        # both thighs move the same way (a stair step moves them apart); and flexing beside a dead insole, alike:
-        # with both feet planted the pelvis turns both thighs, a swing moves one alone (a dead insole read "may be
-        # loaded" and let a swing's crossing through: W->S at ICF-3 206 deg/s, the stance thigh at 12)
-        if 0.0 < leg.v <= self._sit_rate and other.tf >= other._b and other.v > -self._quiet_v \
-                and not (leg.dead or other.dead):
-            pass  # a thigh following the other one, already on the seat, down onto it (both feet really down)
-        elif not (-self._split <= d <= self._split and -self._sit_rate <= leg.v <= self._sit_rate
-                  and leg.v * other.v > 0.0):
+        dead = leg.dead or other.dead
+        # a thigh following the other one, already on the seat, down onto it (both feet really down: insoles live)
+        follows = 0.0 < leg.v <= self._sit_rate and other.tf >= other._b and other.v > -self._quiet_v and not dead
+        # else both thighs together, moving the same way (a stair step moves them apart)
+        if not follows and not (-self._split <= d <= self._split and -self._sit_rate <= leg.v <= self._sit_rate
+                                and leg.v * other.v > 0.0):
             return ev
-        if (leg.dead or other.dead) and leg.v > 0.0 and other.tf < other._b:
-            # (a sit-down's crossing; with both insoles live the double support keeps swings out, and a thigh that
-            # follows the other one, already past the boundary, onto the seat is no swing)
-            lv = abs(leg.v)
-            ov = abs(other.v)
-            if lv > _SIT_SPEED_RATIO * ov + _SIT_SPEED_SLACK_DPS or ov > _SIT_SPEED_RATIO * lv + _SIT_SPEED_SLACK_DPS:
-                return ev
+        # flexing beside a dead insole (which reads "may be loaded"), the other thigh not yet on the seat: also
+        # alike, as with both feet planted the pelvis turns both thighs, a swing moves one alone (W->S at ICF-3
+        # 206 deg/s, the stance thigh at 12); both speeds are > 0 here.  With both insoles live the double support
+        # keeps swings out.
+        if dead and leg.v > 0.0 and other.tf < other._b and (leg.v > _SIT_SPEED_RATIO * other.v + _SIT_SPEED_SLACK_DPS
+                                     or other.v > _SIT_SPEED_RATIO * leg.v + _SIT_SPEED_SLACK_DPS):
+            return ev
         if cross and (leg.contact or leg.dead) and (other.contact or other.dead) and \
                 t_s - max(-_INF if leg.dead else leg.t_change, -_INF if other.dead else other.t_change) >= self._sit_ds:
             # (both insoles dead: the thighs alone, together, the same way and slowly; refusing it read the sit-down

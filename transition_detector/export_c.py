@@ -636,6 +636,11 @@ static void leg_die(td_leg *g) {
     g->smax = g->tf;
 }
 
+/* _Leg.unseen_since: this foot's heel strikes may have gone unseen since t (insole dead, or read again after t) */
+static int leg_unseen_since(const td_leg *g, double t) {
+    return g->dead || g->t_revive > t;
+}
+
 /* _Leg.revive: the insole reads again; contact from the load now, no event */
 static void leg_revive(td_leg *g, double t, double load) {
     g->dead = 0;
@@ -911,19 +916,17 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
 static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
     int cross = ev & TD_CROSS, rise = ev & TD_RISE;
     double d, a, b;
-    double lv = g->v < 0.0 ? -g->v : g->v, ov = o->v < 0.0 ? -o->v : o->v; /* Python abs() */
+    int dead = g->dead || o->dead, follows;
     ev &= ~(TD_CROSS | TD_RISE);
     d = g->tf - o->tf;
-    if (0.0 < g->v && g->v <= P_SIT_RATE && o->tf >= o->b && o->v > -P_QUIET_V && !(g->dead || o->dead)) {
-        /* a thigh following the other one, already on the seat, down onto it (both feet really down) */
-    } else if (!(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0)) {
+    /* a thigh following the other one, already on the seat, down onto it (both insoles live); else together */
+    follows = 0.0 < g->v && g->v <= P_SIT_RATE && o->tf >= o->b && o->v > -P_QUIET_V && !dead;
+    if (!follows && !(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0))
         return ev;
-    }
-    /* flexing beside a dead insole, both thighs alike (TD_SIT_SPEED_RATIO, TD_SIT_SPEED_SLACK_DPS), unless the other
-       thigh is already past the boundary */
-    if ((g->dead || o->dead) && g->v > 0.0 && o->tf < o->b
-        && (lv > TD_SIT_SPEED_RATIO * ov + TD_SIT_SPEED_SLACK_DPS
-            || ov > TD_SIT_SPEED_RATIO * lv + TD_SIT_SPEED_SLACK_DPS))
+    /* flexing beside a dead insole, the other thigh not yet on the seat: both alike (TD_SIT_SPEED_RATIO,
+       TD_SIT_SPEED_SLACK_DPS); both > 0 here */
+    if (dead && g->v > 0.0 && o->tf < o->b && (g->v > TD_SIT_SPEED_RATIO * o->v + TD_SIT_SPEED_SLACK_DPS
+                               || o->v > TD_SIT_SPEED_RATIO * g->v + TD_SIT_SPEED_SLACK_DPS))
         return ev;
     if (cross && (g->contact || g->dead) && (o->contact || o->dead)) {
         a = g->dead ? -INFINITY : g->t_change;
@@ -1453,9 +1456,9 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
         return 1;
     if (s->mode == TD_STAIR_ASCENT) { /* a live stance while the other foot's heel strikes go unseen */
-        if (L->contact && !L->dead && (R->dead || R->t_revive > L->t_change) && td_level_stance(s, t, L, TD_LEFT, out))
+        if (L->contact && !L->dead && leg_unseen_since(R, L->t_change) && td_level_stance(s, t, L, TD_LEFT, out))
             return 1;
-        if (R->contact && !R->dead && (L->dead || L->t_revive > R->t_change) && td_level_stance(s, t, R, TD_RIGHT, out))
+        if (R->contact && !R->dead && leg_unseen_since(L, R->t_change) && td_level_stance(s, t, R, TD_RIGHT, out))
             return 1;
     }
     if (s->pend_leg >= 0 && td_confirm_descent(s, t, evl, evr, out))
@@ -1490,8 +1493,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     }
     if (s->mode == TD_STAIR_DESCENT && ((evl | evr) & TD_TO)) { /* the other's heel strikes unseen in this stance */
         if (evl & TD_TO)
-            return (R->dead || R->t_revive > L->t_hs) ? td_level_toe_off(s, t, L, TD_LEFT, out) : 0;
-        return (L->dead || L->t_revive > R->t_hs) ? td_level_toe_off(s, t, R, TD_RIGHT, out) : 0;
+            return leg_unseen_since(R, L->t_hs) ? td_level_toe_off(s, t, L, TD_LEFT, out) : 0;
+        return leg_unseen_since(L, R->t_hs) ? td_level_toe_off(s, t, R, TD_RIGHT, out) : 0;
     }
     return 0;
 }
