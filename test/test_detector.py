@@ -1211,6 +1211,27 @@ def test_with_one_insole_dead_an_ascent_ends_when_the_live_stance_thigh_goes_bac
     assert "stance_min" in features, features
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_an_ascent_ends_at_the_level_step_also_when_its_heel_strike_is_seen_early(seed):
+    """A contact seen early (a worn or misplaced insole) reads the trailing thigh at the level step's heel strike
+    before it has gone back as far: 150 ms early, -11.6 to -15 deg where it reads -19 to -21 on time, at or above
+    the -11 deg cut for some wearers.  In the double support after that landing it still goes back past -15 deg,
+    which a stair's trailing thigh never does (-12 deg at most): the ascent ends at that step, not a step later
+    (seed 4: 0.42 s later without the double-support reading)."""
+    from conftest import ascent_course
+
+    from transition_detector import faults
+
+    rec = ascent_course(seed)
+    clean = [tr for tr in replay(rec, Detector.from_yaml()).transitions]
+    assert [tr.feature for tr in clean] == ["icf1", "contra_hs"]  # on time, the level step judges at the heel strike
+    out = replay(faults.shift_contacts(rec, -0.15), Detector.from_yaml()).transitions
+    assert [tr.name for tr in out] == ["walk_to_stair_ascent", "stair_ascent_to_walk"], out
+    assert abs(out[1].t_s - clean[1].t_s) <= 0.2, (out[1], clean[1])
+    if out[1].feature == "stance_min":
+        assert out[1].value <= -15.0 and out[1].threshold == -15.0, out[1]
+
+
 def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_no_sit_down():
     """A dead insole reads "may be loaded", so a swing's thigh crossing the sit boundary found the double support
     the sit crossing needs: the first stair swing (ICF-3 206 deg/s, under `sit_max_rate_dps`) gave W->S, and the

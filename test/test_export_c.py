@@ -413,6 +413,14 @@ def test_an_insole_stuck_mid_swing_and_a_dead_one_after_the_stairs_are_the_same(
     assert FEATURE_IDS["stance_min"] in features  # the live stance ended the ascent
 
 
+def test_an_ascent_whose_level_step_is_seen_early_ends_the_same(lib):
+    from conftest import ascent_course
+
+    trs = _assert_same(_rows(faults.shift_contacts(ascent_course(4), -0.15)), Detector.from_yaml(), CDetector(lib),
+                       "level step seen 150 ms early")
+    assert [t[4] for t in trs] == [FEATURE_IDS["icf1"], FEATURE_IDS["stance_min"]]  # the double support ended it
+
+
 def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_the_same(lib):
     from conftest import ascent_course
 

@@ -916,16 +916,24 @@ class Detector:
         return None
 
     def _level_stance(self, t_s: float, leg: _Leg, other: _Leg) -> Transition | None:
-        """In an ascent while the other foot's heel strikes go unseen (its insole dead, or read again during this
-        stance), ``leg`` (live) stands: the trailing foot on a stair stands a step below the other, so its thigh
-        stays near vertical all stance (-12 deg at most, synthetic populations; -7, independent generator); on the
-        level it goes back past the cut at the other foot's landing, the heel strike the dead insole cannot show
-        (-17 to -24 deg)."""
-        if not (leg.contact and not leg.dead and other.unseen_since(leg.t_change)):
+        """In an ascent, ``leg`` (live) stands: the trailing foot on a stair stands a step below the other, so its
+        thigh stays near vertical all stance (-12 deg at most, synthetic populations; -7, independent generator); on
+        the level it goes back past the cut at the other foot's landing (-17 to -24 deg).  Judged while the other
+        foot's heel strikes go unseen (its insole dead, or read again during this stance: the landing the level
+        step would read cannot show), and in the double support after the other foot's landing: a contact seen
+        50 ms early reads the trailing thigh at that heel strike 3-5 deg short of how far back it goes (the
+        independent generator's top step: -10.8 deg at the heel strike, -17.5 before its toe-off)."""
+        if not (leg.contact and not leg.dead):
+            return None
+        if other.unseen_since(leg.t_change):
+            since = leg.t_change
+        elif other.contact and leg.t_change < other.t_change < t_s:  # the double support after the other foot's
+            since = other.t_swing  # landing (at it the level step judges; one step: that swing began after the last)
+        else:
             return None
         x = leg.tf - leg.ref  # not scaled by the adaptation: a short-strided wearer's stair stance would read as far
         cut = self._level_contra[Mode.STAIR_ASCENT] - _STANCE_MIN_MARGIN_DEG  # back as a level one
-        if x <= cut and not (self._one_step and leg.t_change <= self._t_last):
+        if x <= cut and not (self._one_step and since <= self._t_last):
             return self._fire(t_s, Mode.WALK, leg.name, "stance_min", x, cut,
                               f"level step (stance_min at {leg.name} stance)")
         return None

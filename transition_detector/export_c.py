@@ -878,12 +878,22 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
     return 0;
 }
 
-/* Detector._level_stance: in an ascent while the other foot's heel strikes go unseen (its insole dead or read
-   again during this stance), a stance thigh back past the level cut less TD_STANCE_MIN_MARGIN_DEG is level */
-static int td_level_stance(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
-    double x = g->tf - g->ref; /* not scaled by the adaptation */
-    double cut = P_LEVEL_SA - TD_STANCE_MIN_MARGIN_DEG;
-    if (x <= cut && !(P_ONE_STEP && g->t_change <= s->t_last))
+/* Detector._level_stance: in an ascent, a live stance thigh back past the level cut less TD_STANCE_MIN_MARGIN_DEG
+   is level, while the other foot's heel strikes go unseen (its insole dead or read again during this stance) or in
+   the double support after the other foot's landing */
+static int td_level_stance(td_state *s, double t, const td_leg *g, const td_leg *o, int leg, td_transition *out) {
+    double since, x, cut;
+    if (!g->contact || g->dead)
+        return 0;
+    if (leg_unseen_since(o, g->t_change))
+        since = g->t_change;
+    else if (o->contact && g->t_change < o->t_change && o->t_change < t)
+        since = o->t_swing; /* after the landing (at it the level step judges); one step: that swing began after */
+    else
+        return 0;
+    x = g->tf - g->ref; /* not scaled by the adaptation */
+    cut = P_LEVEL_SA - TD_STANCE_MIN_MARGIN_DEG;
+    if (x <= cut && !(P_ONE_STEP && since <= s->t_last))
         return td_fire(s, t, TD_WALK, leg, TD_F_STANCE_MIN, x, cut, out);
     return 0;
 }
@@ -1455,12 +1465,9 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     }
     if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
         return 1;
-    if (s->mode == TD_STAIR_ASCENT) { /* a live stance while the other foot's heel strikes go unseen */
-        if (L->contact && !L->dead && leg_unseen_since(R, L->t_change) && td_level_stance(s, t, L, TD_LEFT, out))
-            return 1;
-        if (R->contact && !R->dead && leg_unseen_since(L, R->t_change) && td_level_stance(s, t, R, TD_RIGHT, out))
-            return 1;
-    }
+    if (s->mode == TD_STAIR_ASCENT && (td_level_stance(s, t, L, R, TD_LEFT, out)
+                                       || td_level_stance(s, t, R, L, TD_RIGHT, out)))
+        return 1;
     if (s->pend_leg >= 0 && td_confirm_descent(s, t, evl, evr, out))
         return 1;
     if (!(evl || evr))
