@@ -26,6 +26,7 @@ detector:
   descent_confirm_s: 0.6
   level_contra_deg: -5.0
   level_contra_ascent_deg: -11.0
+  ascent_hs_angle_deg: 32.0
   stair_hysteresis_deg: 3.0
   sit_max_split_deg: 20.0
   sit_max_rate_dps: 250.0

@@ -1232,6 +1232,23 @@ def test_an_ascent_ends_at_the_level_step_also_when_its_heel_strike_is_seen_earl
         assert out[1].value <= -15.0 and out[1].threshold == -15.0, out[1]
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_a_low_stair_swing_under_the_w_sa_cut_is_caught_at_its_landing(seed):
+    """A wearer whose stair swings peak lower (stair_peak_deg 46: ICF-1 about 40 deg, a few degrees under the
+    41.5 deg W->SA cut, like a low riser or the independent generator's indep_s11 and indep_s43, whose whole
+    flight was missed): the heel strike lands like a stair step (the thigh still flexed 37-38 deg, the other thigh
+    not behind), so the ascent is found at that landing, not a swing or a flight later (seed 0: 1.2 s later)."""
+    rec = simulate("stand:2,walk:6,stairs_up:8,walk:6,stand:2",
+                   Subject(name="m", rate_hz=200.0, stair_peak_deg=46.0), seed=seed)
+    t_sa = rec.t_s[np.flatnonzero(rec.mode == int(Mode.STAIR_ASCENT))[0]]
+    out = replay(rec, Detector.from_yaml()).transitions
+    assert [tr.name for tr in out] == ["walk_to_stair_ascent", "stair_ascent_to_walk"], out
+    assert out[0].feature == "hs_angle" and out[0].value >= 32.0, out[0]
+    assert out[0].t_s - t_sa <= 0.6, (out[0], t_sa)
+    base = replay(rec, Detector(load_config(None, {"ascent_hs_angle_deg": 90.0}))).transitions  # off
+    assert all(tr.feature != "hs_angle" for tr in base)
+
+
 def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_no_sit_down():
     """A dead insole reads "may be loaded", so a swing's thigh crossing the sit boundary found the double support
     the sit crossing needs: the first stair swing (ICF-3 206 deg/s, under `sit_max_rate_dps`) gave W->S, and the

@@ -421,6 +421,13 @@ def test_an_ascent_whose_level_step_is_seen_early_ends_the_same(lib):
     assert [t[4] for t in trs] == [FEATURE_IDS["icf1"], FEATURE_IDS["stance_min"]]  # the double support ended it
 
 
+def test_a_low_stair_swing_caught_at_its_landing_is_the_same(lib):
+    rec = synth.simulate("stand:2,walk:6,stairs_up:8,walk:6,stand:2",
+                         synth.Subject(name="m", rate_hz=200.0, stair_peak_deg=46.0), seed=0)
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "low stair swing")
+    assert trs[0][4] == FEATURE_IDS["hs_angle"]  # the stair step at the heel strike found the ascent
+
+
 def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_the_same(lib):
     from conftest import ascent_course
 

@@ -150,6 +150,13 @@ PARAMETERS: dict[str, ParamSpec] = {
         "ground 14+); 4 deg below it is also the stance_min cut that ends an ascent while one foot's heel strikes "
         "go unseen (a dead insole); -60 = off",
     ),
+    "ascent_hs_angle_deg": ParamSpec(
+        32.0, 0.0, 90.0, "deg",
+        "in walk, a heel strike that lands like a stair step ends walking: the thigh still flexed this far above "
+        "standing (a level step lands at 15-25), the other thigh not behind (-6 deg or more: it stands on the step "
+        "below), and the swing's ICF-1 within stair_hysteresis_deg of the W->SA cut (a low stair swing the "
+        "paper's W->SA missed by a few degrees); 90 = off",
+    ),
     "stair_hysteresis_deg": ParamSpec(
         3.0, 0.0, 30.0, "deg",
         "a stair exit on the paper's feature (SA->W on ICF-1, SD->W on ICF-2) also needs the feature this far "
@@ -263,6 +270,7 @@ class EventConfig:
     descent_confirm_s: float = PARAMETERS["descent_confirm_s"].default
     level_contra_deg: float = PARAMETERS["level_contra_deg"].default
     level_contra_ascent_deg: float = PARAMETERS["level_contra_ascent_deg"].default
+    ascent_hs_angle_deg: float = PARAMETERS["ascent_hs_angle_deg"].default
     stair_hysteresis_deg: float = PARAMETERS["stair_hysteresis_deg"].default
     sit_max_split_deg: float = PARAMETERS["sit_max_split_deg"].default
     sit_max_rate_dps: float = PARAMETERS["sit_max_rate_dps"].default

@@ -426,6 +426,7 @@ class Detector:
             Mode.STAIR_ASCENT: ev.level_contra_ascent_deg if ev.level_contra_ascent_deg > -60.0 else -math.inf,
         }
         self._posture = bool(ev.posture_mode)
+        self._stair_hs = ev.ascent_hs_angle_deg if ev.ascent_hs_angle_deg < 90.0 else math.inf
         self._max_rate = ev.max_thigh_rate_dps
         self._max_jump = ev.max_jump_s
         self._fault_win = ev.fault_window_s
@@ -457,6 +458,7 @@ class Detector:
             if spec.source is Mode.WALK and spec.target in _STAIRS:
                 lo = config.classifiers[spec.name].intervals[0][0]
                 entry[spec.target] = lo - ev.stair_hysteresis_deg if math.isfinite(lo) else math.inf
+        self._stair_near = entry.get(Mode.STAIR_ASCENT, math.inf)  # a swing this high is no clear level swing
         for spec in TRANSITIONS:
             if spec.source in _STAIRS and spec.target is Mode.WALK:
                 hi = entry.get(spec.source, math.inf)
@@ -862,6 +864,10 @@ class Detector:
             tr = self._level_step(t_s, left if evl & _HS else right)
             if tr is not None:
                 return tr
+        if self._mode is Mode.WALK and (evl | evr) & _HS and self._stair_hs != _INF:
+            tr = self._stair_step(t_s, left if evl & _HS else right)
+            if tr is not None:
+                return tr
         if self._mode is Mode.STAIR_DESCENT and (evl | evr) & _TO:
             leg, other = (left, right) if evl & _TO else (right, left)
             if other.unseen_since(leg.t_hs):  # the other foot's heel strikes unseen in the stance this toe-off ends
@@ -946,6 +952,22 @@ class Detector:
         cut = self._level_contra[self._mode]
         if x <= cut and not (self._one_step and leg.t_swing <= self._t_last):
             return self._fire(t_s, Mode.WALK, leg.name, "contra_hs", x, cut, f"level step (contra_hs at {leg.name} HS)")
+        return None
+
+    def _stair_step(self, t_s: float, leg: _Leg) -> Transition | None:
+        """In walk, a heel strike that lands like a stair step: the thigh lands still flexed (``hs_angle`` at or
+        above ``ascent_hs_angle_deg``; level steps land at 15-25 deg, stair steps at 38-60), the other thigh does
+        not trail (``contra_hs`` at or above ``_LEVEL_CONTRA_DEG``: that foot stands on the step below; on the level
+        it is 15-20 deg behind), and this swing's ICF-1, taken before the landing, was within
+        ``stair_hysteresis_deg`` of the W->SA cut.  A low stair swing (a low riser, a short wearer) that the
+        paper's W->SA missed by a few degrees is caught at its landing, a step later, not a flight later."""
+        if self._one_step and leg.t_swing <= self._t_last:
+            return None
+        x = self._feature(leg, "hs_angle")
+        if x >= self._stair_hs and self._feature(leg, "icf1") > self._stair_near \
+                and self._feature(leg, "contra_hs") >= _LEVEL_CONTRA_DEG:
+            return self._fire(t_s, Mode.STAIR_ASCENT, leg.name, "hs_angle", x, self._stair_hs,
+                              f"stair step (hs_angle at {leg.name} HS)")
         return None
 
     def _fire(self, t_s: float, target: Mode, leg: str, feature: str, x: float, cut: float,

@@ -133,6 +133,12 @@ def _rules(config: DetectorConfig) -> tuple[dict, dict]:
     return rules, walk_cuts
 
 
+def _stair_near(config: DetectorConfig) -> float:
+    """Detector._stair_near: the W->SA cut less stair_hysteresis_deg (a swing this high is no clear level one)."""
+    lo = config.classifiers["walk_to_stair_ascent"].intervals[0][0]
+    return lo - config.events.stair_hysteresis_deg if math.isfinite(lo) else math.inf
+
+
 def _params(ev) -> str:
     """The event parameters as C constants (doubles bit for bit, flags and counts as macros)."""
     level = {
@@ -141,6 +147,7 @@ def _params(ev) -> str:
     }
     learn_ref = bool(ev.standing_reference)
     ref0 = ev.standing_default_deg if learn_ref else 0.0
+    stair_hs = ev.ascent_hs_angle_deg if ev.ascent_hs_angle_deg < 90.0 else math.inf
 
     consts = [
         ("TAU", ev.velocity_tau_s), ("MAX_GAP", ev.max_gap_s), ("RESYNC", ev.resync_s),
@@ -154,7 +161,7 @@ def _params(ev) -> str:
         ("ADAPT_ROM", ev.adapt_nominal_rom_deg), ("ADAPT_MIN", ev.adapt_min_scale), ("ADAPT_MARGIN", ev.adapt_margin),
         ("ON", ev.contact_on_n), ("OFF", ev.contact_off_n), ("MIN_SWING", ev.min_swing_s),
         ("MIN_STANCE", ev.min_stance_s), ("VMIN", ev.mhf_min_velocity_dps), ("RISE", ev.stand_rise_deg),
-        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s),
+        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s), ("STAIR_HS", stair_hs),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
                ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))),
@@ -214,7 +221,7 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
     """The (C source, header) text for ``config`` (threshold back end)."""
     guard = _cname(name).upper() + "_H"
     rules, walk_cuts = _rules(config)
-    params = _params(config.events)
+    params = _params(config.events) + f"static const double P_STAIR_NEAR = {_d(_stair_near(config))};\n"
     funcs = _deciders(config)
     decide = _decide_cases(rules)
     # -- the adaptation's walking-side cuts -------------------------------------------------
@@ -870,6 +877,19 @@ static int td_level_step(td_state *s, double t, const td_leg *g, int leg, td_tra
     return 0;
 }
 
+/* Detector._stair_step: in walk, a heel strike landing like a stair step (thigh still flexed, the other not
+   behind, the swing's ICF-1 within stair_hysteresis_deg of the W->SA cut) is a stair ascent */
+static int td_stair_step(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
+    double x;
+    if (P_ONE_STEP && g->t_swing <= s->t_last)
+        return 0;
+    x = td_feature(s, g, TD_F_HS_ANGLE);
+    if (x >= P_STAIR_HS && td_feature(s, g, TD_F_ICF1) > P_STAIR_NEAR
+        && td_feature(s, g, TD_F_CONTRA_HS) >= TD_LEVEL_CONTRA_DEG)
+        return td_fire(s, t, TD_STAIR_ASCENT, leg, TD_F_HS_ANGLE, x, P_STAIR_HS, out);
+    return 0;
+}
+
 /* _Detector._level_toe_off: in a descent, a foot leaving the ground with its thigh behind is a level step */
 static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
     double x = (g->theta_to - g->ref) / s->scale;
@@ -1496,6 +1516,10 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         return 1;
     if ((s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && ((evl | evr) & TD_HS)) {
         if ((evl & TD_HS) ? td_level_step(s, t, L, TD_LEFT, out) : td_level_step(s, t, R, TD_RIGHT, out))
+            return 1;
+    }
+    if (s->mode == TD_WALK && ((evl | evr) & TD_HS) && P_STAIR_HS != INFINITY) {
+        if ((evl & TD_HS) ? td_stair_step(s, t, L, TD_LEFT, out) : td_stair_step(s, t, R, TD_RIGHT, out))
             return 1;
     }
     if (s->mode == TD_STAIR_DESCENT && ((evl | evr) & TD_TO)) { /* the other's heel strikes unseen in this stance */
