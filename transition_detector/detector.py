@@ -64,6 +64,11 @@ _MHF_MIN_RISE_DEG = 5.0  # a swing's flexion peak stands this far above the stan
 #: (at ``level_contra_ascent_deg - 4``, unscaled) walks on the level: a stair stance keeps the trailing thigh near
 #: vertical
 _STANCE_MIN_MARGIN_DEG = 4.0
+#: ... and in the double support after the other foot's seen landing, while that thigh still goes back this fast: on
+#: the level it passes the cut mid-extension (-24 to -124 deg/s where a contact seen early hid it from the level step,
+#: independent generator), on a stair near its turning point (-13 to -51 deg/s where an over-extended stair stance
+#: reached the cut; helper probe, /work/scratch/probe24)
+_DS_BACK_DPS = 60.0
 #: at a sit crossing neither thigh moves faster than this many times the other's speed plus the slack (every
 #: sit-down and stand-up crossing of the synthetic and independent generators, faults or none: at most 2 deg/s
 #: over 4 times; a swing beside a dead insole: 206 against 12 deg/s)
@@ -926,15 +931,17 @@ class Detector:
         thigh stays near vertical all stance (-12 deg at most, synthetic populations; -7, independent generator); on
         the level it goes back past the cut at the other foot's landing (-17 to -24 deg).  Judged while the other
         foot's heel strikes go unseen (its insole dead, or read again during this stance: the landing the level
-        step would read cannot show), and in the double support after the other foot's landing: a contact seen
-        50 ms early reads the trailing thigh at that heel strike 3-5 deg short of how far back it goes (the
-        independent generator's top step: -10.8 deg at the heel strike, -17.5 before its toe-off)."""
+        step would read cannot show), and in the double support after the other foot's landing while the thigh
+        still goes back at ``_DS_BACK_DPS`` or faster: a contact seen 50 ms early reads the trailing thigh at that
+        heel strike 3-5 deg short of how far back it goes (the independent generator's top step: -10.8 deg at the
+        heel strike, -17.5 before its toe-off)."""
         if not (leg.contact and not leg.dead):
             return None
         if other.unseen_since(leg.t_change):
             since = leg.t_change
-        elif other.contact and leg.t_change < other.t_change < t_s:  # the double support after the other foot's
-            since = other.t_swing  # landing (at it the level step judges; one step: that swing began after the last)
+        elif other.contact and leg.t_change < other.t_change < t_s and leg.v <= -_DS_BACK_DPS:
+            since = other.t_swing  # the double support after the other foot's landing (at it the level step judges;
+            # one step: that swing began after the last transition), the thigh still going back fast
         else:
             return None
         x = leg.tf - leg.ref  # not scaled by the adaptation: a short-strided wearer's stair stance would read as far

@@ -587,6 +587,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SIT_SPEED_RATIO 4.0 /* detector._SIT_SPEED_RATIO */
 #define TD_SIT_SPEED_SLACK_DPS 60.0 /* detector._SIT_SPEED_SLACK_DPS */
 #define TD_STANCE_MIN_MARGIN_DEG 4.0 /* detector._STANCE_MIN_MARGIN_DEG */
+#define TD_DS_BACK_DPS 60.0 /* detector._DS_BACK_DPS */
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
@@ -900,15 +901,15 @@ static int td_level_toe_off(td_state *s, double t, const td_leg *g, int leg, td_
 
 /* Detector._level_stance: in an ascent, a live stance thigh back past the level cut less TD_STANCE_MIN_MARGIN_DEG
    is level, while the other foot's heel strikes go unseen (its insole dead or read again during this stance) or in
-   the double support after the other foot's landing */
+   the double support after the other foot's landing, the thigh still going back TD_DS_BACK_DPS or faster */
 static int td_level_stance(td_state *s, double t, const td_leg *g, const td_leg *o, int leg, td_transition *out) {
     double since, x, cut;
     if (!g->contact || g->dead)
         return 0;
     if (leg_unseen_since(o, g->t_change))
         since = g->t_change;
-    else if (o->contact && g->t_change < o->t_change && o->t_change < t)
-        since = o->t_swing; /* after the landing (at it the level step judges); one step: that swing began after */
+    else if (o->contact && g->t_change < o->t_change && o->t_change < t && g->v <= -TD_DS_BACK_DPS)
+        since = o->t_swing; /* after the landing (at it the level step judges), still going back fast; one step */
     else
         return 0;
     x = g->tf - g->ref; /* not scaled by the adaptation */
