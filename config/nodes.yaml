@@ -119,11 +119,11 @@ transition_detector:
     descent_confirm_s: 0.6
     # in stair descent, a heel strike with the other thigh this far or more behind its standing angle (the trailing foot no longer on a higher step: a level step) returns to walk, whatever ICF-2 says (a late exit when the paper's SD->W missed the bottom step); -60 = off [deg]
     level_contra_deg: -5.0
-    # the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level ground 14+); 4 deg below it is also the stance_min cut that ends an ascent while one foot's heel strikes go unseen (a dead insole); -60 = off [deg]
+    # the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level ground 14+); 4 deg below it is also the stance_min cut that ends an ascent while one foot's heel strikes go unseen (a dead insole), and in the double support after a landing while the trailing thigh still goes back at 60 deg/s or faster; -60 = off [deg]
     level_contra_ascent_deg: -11.0
-    # in walk, a heel strike that lands like a stair step ends walking: the thigh still flexed this far above standing (a level step lands at 15-25), the other thigh not behind (-6 deg or more: it stands on the step below), and the swing's ICF-1 within stair_hysteresis_deg of the W->SA cut (a low stair swing the paper's W->SA missed by a few degrees); 90 = off [deg]
+    # in walk, a heel strike that lands like a stair step ends walking: the thigh still flexed this far above standing (a level step lands at 15-25), the other thigh not behind (-6 deg or more: it stands on the step below), and the swing's ICF-1 within stair_hysteresis_deg of the W->SA cut (a low stair swing the paper's W->SA missed by a few degrees); only after a heel strike with the other thigh behind since the last transition; 90 = off [deg]
     ascent_hs_angle_deg: 32.0
-    # a stair exit on the paper's feature (SA->W on ICF-1, SD->W on ICF-2) also needs the feature this far on the walking side of the entry cut (no flip-flop of one noisy feature around one cut) [deg]
+    # a stair exit on the paper's feature (SA->W on ICF-1, SD->W on ICF-2) also needs the feature this far on the walking side of the entry cut (no flip-flop of one noisy feature around one cut); the W->SA cut less this also opens the stair step's ICF-1 window (ascent_hs_angle_deg) [deg]
     stair_hysteresis_deg: 3.0
     # a sit crossing counts only while the two thighs are within this of each other (sitting moves both thighs together; a swing moves one) [deg]
     sit_max_split_deg: 20.0

@@ -1214,10 +1214,10 @@ def test_with_one_insole_dead_an_ascent_ends_when_the_live_stance_thigh_goes_bac
 @pytest.mark.parametrize("seed", range(6))
 def test_an_ascent_ends_at_the_level_step_also_when_its_heel_strike_is_seen_early(seed):
     """A contact seen early (a worn or misplaced insole) reads the trailing thigh at the level step's heel strike
-    before it has gone back as far: 150 ms early, -11.6 to -15 deg where it reads -19 to -21 on time, at or above
-    the -11 deg cut for some wearers.  In the double support after that landing it still goes back past -15 deg,
+    before it has gone back as far: 150 ms early, -10.6 to -13.2 deg where it reads -18.8 to -21.1 on time, at or
+    above the -11 deg cut for some wearers.  In the double support after that landing it still goes back past -15 deg,
     which a stair's trailing thigh never does (-12 deg at most): the ascent ends at that step, not a step later
-    (seed 4: 0.42 s later without the double-support reading)."""
+    (seed 4: 0.42 s after the on-time exit without the double-support reading)."""
     from conftest import ascent_course
 
     from transition_detector import faults
@@ -1247,6 +1247,40 @@ def test_a_low_stair_swing_under_the_w_sa_cut_is_caught_at_its_landing(seed):
     assert out[0].t_s - t_sa <= 0.6, (out[0], t_sa)
     base = replay(rec, Detector(load_config(None, {"ascent_hs_angle_deg": 90.0}))).transitions  # off
     assert all(tr.feature != "hs_angle" for tr in base)
+
+
+def test_a_stop_on_the_level_ends_the_stairs_though_the_thighs_tremble_past_the_quiet_speed():
+    """Standing upright at the bottom of the stairs ends the descent after 0.2 s.  A settling stance (or an encoder
+    that reads 0.9 deg of 10 Hz noise) moves the thighs at up to ~35 deg/s, past `standing_quiet_dps` (30): that
+    restarted the upright time at every crossing, and the descent ran on while the wearer stood (the independent
+    generator's indep_s00: 1.6 s after the label).  Upright allows 1.5 times the quiet speed."""
+    from conftest import keyed_rows
+
+    det = Detector.from_yaml()
+    for row in keyed_rows(0.0, 200.0, [(0.0, 0.0, 0.0, 350.0, 350.0), (1.5, 0.0, 0.0, 350.0, 350.0)]):
+        det.update(*row)  # quiet standing: the standing angles
+    det.set_mode(Mode.STAIR_DESCENT)
+    out = []
+    for t, thl, thr, ll, lr in keyed_rows(1.5, 200.0, [(0.0, 0.0, 0.0, 350.0, 350.0), (3.0, 0.0, 0.0, 350.0, 350.0)]):
+        w = 0.9 * math.sin(2.0 * math.pi * 10.0 * (t - 1.5))  # the thigh rate swings +-35 deg/s
+        tr = det.update(t, thl + w, thr - w, ll, lr)
+        if tr:
+            out.append(tr)
+    assert [tr.name for tr in out] == ["stair_descent_to_walk"], out
+    assert out[0].feature == "standing_s" and out[0].t_s - 1.5 <= 0.5, out[0]
+
+
+def test_the_stair_step_waits_for_a_clear_level_heel_strike_after_a_transition():
+    """The stair step's ICF-1 window starts where the SA->W exit on ICF-1 ends (the W->SA cut less
+    `stair_hysteresis_deg`).  A misaligned wearer without a warm-up (ROM x 0.68, S1000-15) reads stair swings on
+    both sides of it: an SA->W mid-flight, and the next stair landing flipped the mode back, three times in 5 s.
+    After a transition the stair step waits for a heel strike whose other thigh trails (a level step)."""
+    from transition_detector.sources import synthetic_population
+
+    rec = list(synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
+    out = [tr for tr in replay(rec, Detector.from_yaml()).transitions if tr.t_s < 20.0]
+    assert [(tr.name, tr.feature) for tr in out] == [("walk_to_stair_ascent", "hs_angle"),
+                                                      ("stair_ascent_to_walk", "icf1")], out
 
 
 def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_no_sit_down():

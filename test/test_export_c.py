@@ -428,6 +428,21 @@ def test_a_low_stair_swing_caught_at_its_landing_is_the_same(lib):
     assert trs[0][4] == FEATURE_IDS["hs_angle"]  # the stair step at the heel strike found the ascent
 
 
+def test_a_stair_step_after_an_exit_mid_flight_is_the_same(lib):
+    rec = list(sources.synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "misaligned, no warm-up")
+    assert FEATURE_IDS["hs_angle"] in {t[4] for t in trs}
+
+
+def test_upright_stops_with_trembling_thighs_are_the_same(lib):
+    from conftest import step_to_descent_rows
+
+    rows = [(t, thl + 0.9 * math.sin(20.0 * math.pi * t), thr - 0.9 * math.sin(20.0 * math.pi * t), ll, lr)
+            for t, thl, thr, ll, lr in step_to_descent_rows()]  # the thigh rate swings +-35 deg/s on each pause
+    trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "step-to pauses, 10 Hz tremble")
+    assert FEATURE_IDS["standing_s"] in {t[4] for t in trs}  # a pause read as standing upright
+
+
 def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_the_same(lib):
     from conftest import ascent_course
 

@@ -148,19 +148,22 @@ PARAMETERS: dict[str, ParamSpec] = {
         -11.0, -60.0, 60.0, "deg",
         "the same in stair ascent (the trailing thigh on a stair is at most ~8 deg behind standing, on level "
         "ground 14+); 4 deg below it is also the stance_min cut that ends an ascent while one foot's heel strikes "
-        "go unseen (a dead insole); -60 = off",
+        "go unseen (a dead insole), and in the double support after a landing while the trailing thigh still goes "
+        "back at 60 deg/s or faster; -60 = off",
     ),
     "ascent_hs_angle_deg": ParamSpec(
         32.0, 0.0, 90.0, "deg",
         "in walk, a heel strike that lands like a stair step ends walking: the thigh still flexed this far above "
         "standing (a level step lands at 15-25), the other thigh not behind (-6 deg or more: it stands on the step "
         "below), and the swing's ICF-1 within stair_hysteresis_deg of the W->SA cut (a low stair swing the "
-        "paper's W->SA missed by a few degrees); 90 = off",
+        "paper's W->SA missed by a few degrees); only after a heel strike with the other thigh behind since the "
+        "last transition; 90 = off",
     ),
     "stair_hysteresis_deg": ParamSpec(
         3.0, 0.0, 30.0, "deg",
         "a stair exit on the paper's feature (SA->W on ICF-1, SD->W on ICF-2) also needs the feature this far "
-        "on the walking side of the entry cut (no flip-flop of one noisy feature around one cut)",
+        "on the walking side of the entry cut (no flip-flop of one noisy feature around one cut); the W->SA cut "
+        "less this also opens the stair step's ICF-1 window (ascent_hs_angle_deg)",
     ),
     "sit_max_split_deg": ParamSpec(
         20.0, 1.0, 90.0, "deg",

@@ -102,6 +102,11 @@ _SEATED_LOAD_FRAC = 0.6
 # synthetic and independent generator; a stop reaches it 0.4-0.8 s before standing_hold_s of quiet standing would end)
 _STAIR_STOP_S = 0.2
 _STAIR_STOP_BAND_DEG = 8.0
+# ... moving no faster than this many times standing_quiet_dps (a settling stance's velocity noise crosses the
+# quiet speed for a sample or two: the stop at the bottom of indep_s00 restarted its 0.2 s four times and ended the
+# descent 1.6 s after the label.  2x: four of helper-20's step-to sets 265 -> 281 false, 1.5x: 273; the first
+# pause of a step-to wearer, before the guard below knows them, reads as a stop more often)
+_STAIR_STOP_V_RATIO = 1.5
 # ... but a wearer who climbs step-to (both feet on each step, a pause between) stands so on every step: a stair mode
 # that resumes within _STEP_TO_S of a stop by standing shows it, and from then on (until reset) only quiet standing
 # for _STEP_TO_HOLD_S ends a stair mode for this wearer (helper probe, step-to stairs with 0.1-0.8 s pauses: the stop
@@ -514,6 +519,7 @@ class Detector:
         self._stop_from = Mode.WALK
         self._step_to = False  # this wearer paused so on the stairs and went on (_STEP_TO_S): no more such stops
         self._stair_own = False  # the stair mode now was detected (entered by _fire), not given
+        self._level_seen = False  # a clear level heel strike (the other thigh behind) since the last transition
         self._seat_since = _INF
         self._t_last = -math.inf
         # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
@@ -576,6 +582,7 @@ class Detector:
         self._quiet_since = self._upright_since = _INF  # a standing under way does not undo it at once
         self._stop_t = -_INF
         self._stair_own = False  # a stair mode given, not detected: its stop says nothing of the wearer
+        self._level_seen = False
         self.mode_reason = "set_mode"
 
     def set_event_sink(self, sink: EventSink | None) -> None:
@@ -963,16 +970,22 @@ class Detector:
 
     def _stair_step(self, t_s: float, leg: _Leg) -> Transition | None:
         """In walk, a heel strike that lands like a stair step: the thigh lands still flexed (``hs_angle`` at or
-        above ``ascent_hs_angle_deg``; level steps land at 15-25 deg, stair steps at 38-60), the other thigh does
+        above ``ascent_hs_angle_deg``; level steps land at 15-25 deg, stair steps at 37-60), the other thigh does
         not trail (``contra_hs`` at or above ``_LEVEL_CONTRA_DEG``: that foot stands on the step below; on the level
         it is 15-20 deg behind), and this swing's ICF-1, taken before the landing, was within
         ``stair_hysteresis_deg`` of the W->SA cut.  A low stair swing (a low riser, a short wearer) that the
-        paper's W->SA missed by a few degrees is caught at its landing, a step later, not a flight later."""
-        if self._one_step and leg.t_swing <= self._t_last:
+        paper's W->SA missed by a few degrees is caught at its landing, a step later, not a flight later.  Only
+        after a clear level heel strike (the other thigh behind) since the last transition: the SA->W exit on
+        ICF-1 ends at the same cut, so a stair swing read just under it mid-flight would flip the mode back and
+        forth (misaligned wearers without a warm-up: 4 -> 9 false)."""
+        c = self._feature(leg, "contra_hs")
+        if c <= _LEVEL_CONTRA_DEG:
+            self._level_seen = True
+            return None
+        if not self._level_seen or self._one_step and leg.t_swing <= self._t_last:
             return None
         x = self._feature(leg, "hs_angle")
-        if x >= self._stair_hs and self._feature(leg, "icf1") > self._stair_near \
-                and self._feature(leg, "contra_hs") >= _LEVEL_CONTRA_DEG:
+        if x >= self._stair_hs and self._feature(leg, "icf1") > self._stair_near and c >= _LEVEL_CONTRA_DEG:
             return self._fire(t_s, Mode.STAIR_ASCENT, leg.name, "hs_angle", x, self._stair_hs,
                               f"stair step (hs_angle at {leg.name} HS)")
         return None
@@ -984,6 +997,7 @@ class Detector:
         if target is self._stop_from and 0.0 <= t_s - self._stop_t <= _STEP_TO_S:
             self._step_to = True  # back on the stairs right after standing upright on them: a step-to wearer
         self._stair_own = target in _STAIRS
+        self._level_seen = False
         self._mode = target
         self._active = self._rules[target]
         self.transitions += 1
@@ -1027,16 +1041,23 @@ class Detector:
     def _quiet(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> bool:
         """Quiet standing (both feet loaded, both thighs still and clearly below the
         sit boundary, not in sit) for ``standing_hold_s``?  Learns the standing
-        angles meanwhile, and the feet's total ``load`` (the seat-off reference)."""
+        angles meanwhile, and the feet's total ``load`` (the seat-off reference).  Also true after
+        ``_STAIR_STOP_S`` upright (both thighs within ``_STAIR_STOP_BAND_DEG`` of their standing angles, moving
+        no faster than ``_STAIR_STOP_V_RATIO`` times the quiet speed), except for a step-to wearer."""
+        if not (left.tf < left._b - left._h and right.tf < right._b - right._h and self._mode is not Mode.SIT):
+            self._quiet_since = _INF
+            self._upright_since = _INF
+            return False
         q = self._quiet_v
-        if (-q < left.v < q and -q < right.v < q and left.tf < left._b - left._h and right.tf < right._b - right._h
-                and self._mode is not Mode.SIT):
-            band = _STAIR_STOP_BAND_DEG * self._scale
-            if -band < left.tf - left.ref < band and -band < right.tf - right.ref < band:
-                if self._upright_since == _INF:
-                    self._upright_since = t_s
-            else:
-                self._upright_since = _INF
+        qs = _STAIR_STOP_V_RATIO * q
+        band = _STAIR_STOP_BAND_DEG * self._scale
+        if (-qs < left.v < qs and -qs < right.v < qs and -band < left.tf - left.ref < band
+                and -band < right.tf - right.ref < band):
+            if self._upright_since == _INF:
+                self._upright_since = t_s
+        else:
+            self._upright_since = _INF
+        if -q < left.v < q and -q < right.v < q:
             if self._quiet_since == _INF:
                 self._quiet_since = t_s
             elif t_s - self._quiet_since >= self._quiet_hold:
@@ -1052,11 +1073,9 @@ class Detector:
                     w = self._w_stand
                     self._w_stand = load if w != w else w + dt / (self._ref_tau + dt) * (load - w)
                 return True
-            return t_s - self._upright_since >= _STAIR_STOP_S and not self._step_to
         else:
             self._quiet_since = _INF
-            self._upright_since = _INF
-        return False
+        return t_s - self._upright_since >= _STAIR_STOP_S and not self._step_to
 
     def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> None:
         """Seated posture (both thighs past the boundary, both still): learn

@@ -506,6 +506,7 @@ typedef struct {
     double stop_t; /* the last stair mode ended by standing upright, and which mode it was */
     int stop_from, step_to; /* step_to: back on those stairs within TD_STEP_TO_S: no more such stops */
     int stair_own; /* the stair mode now was detected (entered by td_fire), not given */
+    int level_seen; /* a clear level heel strike (the other thigh behind) since the last transition */
     double last_in[4], same_since; /* the last sample's readings, and since when they repeat */
     int held, moving_in; /* repeated for TD_FROZEN_S after a thigh moved into them: held by a bridge */
     double t_in; /* the last sample's stamp */
@@ -596,6 +597,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_STANDING_SPLIT_DEG 10.0 /* detector._STANDING_SPLIT_DEG */
 #define TD_STAIR_STOP_S 0.2 /* detector._STAIR_STOP_S */
 #define TD_STAIR_STOP_BAND_DEG 8.0 /* detector._STAIR_STOP_BAND_DEG */
+#define TD_STAIR_STOP_V_RATIO 1.5 /* detector._STAIR_STOP_V_RATIO */
 #define TD_STEP_TO_S 2.0 /* detector._STEP_TO_S */
 #define TD_STEP_TO_HOLD_S 1.5 /* detector._STEP_TO_HOLD_S */
 
@@ -802,6 +804,7 @@ static int td_fire(td_state *s, double t, int target, int leg, int feature, doub
     if (target == s->stop_from && 0.0 <= t - s->stop_t && t - s->stop_t <= TD_STEP_TO_S)
         s->step_to = 1; /* back on the stairs right after standing upright on them: a step-to wearer */
     s->stair_own = target == TD_STAIR_ASCENT || target == TD_STAIR_DESCENT;
+    s->level_seen = 0;
     out->source = s->mode;
     out->target = target;
     out->leg = leg;
@@ -881,12 +884,15 @@ static int td_level_step(td_state *s, double t, const td_leg *g, int leg, td_tra
 /* Detector._stair_step: in walk, a heel strike landing like a stair step (thigh still flexed, the other not
    behind, the swing's ICF-1 within stair_hysteresis_deg of the W->SA cut) is a stair ascent */
 static int td_stair_step(td_state *s, double t, const td_leg *g, int leg, td_transition *out) {
-    double x;
-    if (P_ONE_STEP && g->t_swing <= s->t_last)
+    double x, c = td_feature(s, g, TD_F_CONTRA_HS);
+    if (c <= TD_LEVEL_CONTRA_DEG) {
+        s->level_seen = 1; /* only after a clear level heel strike since the last transition */
+        return 0;
+    }
+    if (!s->level_seen || (P_ONE_STEP && g->t_swing <= s->t_last))
         return 0;
     x = td_feature(s, g, TD_F_HS_ANGLE);
-    if (x >= P_STAIR_HS && td_feature(s, g, TD_F_ICF1) > P_STAIR_NEAR
-        && td_feature(s, g, TD_F_CONTRA_HS) >= TD_LEVEL_CONTRA_DEG)
+    if (x >= P_STAIR_HS && td_feature(s, g, TD_F_ICF1) > P_STAIR_NEAR && c >= TD_LEVEL_CONTRA_DEG)
         return td_fire(s, t, TD_STAIR_ASCENT, leg, TD_F_HS_ANGLE, x, P_STAIR_HS, out);
     return 0;
 }
@@ -972,16 +978,21 @@ static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
 
 static int td_quiet(td_state *s, double t, double dt, double load) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V, k, w;
-    if (-q < L->v && L->v < q && -q < R->v && R->v < q && L->tf < L->b - L->h && R->tf < R->b - R->h &&
-        s->mode != TD_SIT) {
-        double band = TD_STAIR_STOP_BAND_DEG * s->scale;
-        if (-band < L->tf - L->ref && L->tf - L->ref < band && -band < R->tf - R->ref && R->tf - R->ref < band) {
-            if (s->upright_since == INFINITY)
-                s->upright_since = t;
-        } else {
-            s->upright_since = INFINITY;
-        }
+    double q = P_QUIET_V, qs = TD_STAIR_STOP_V_RATIO * P_QUIET_V, band = TD_STAIR_STOP_BAND_DEG * s->scale, k, w;
+    if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT)) {
+        s->quiet_since = INFINITY;
+        s->upright_since = INFINITY;
+        return 0;
+    }
+    /* upright: both thighs near their standing angles, moving no faster than TD_STAIR_STOP_V_RATIO x quiet */
+    if (-qs < L->v && L->v < qs && -qs < R->v && R->v < qs && -band < L->tf - L->ref && L->tf - L->ref < band
+        && -band < R->tf - R->ref && R->tf - R->ref < band) {
+        if (s->upright_since == INFINITY)
+            s->upright_since = t;
+    } else {
+        s->upright_since = INFINITY;
+    }
+    if (-q < L->v && L->v < q && -q < R->v && R->v < q) {
         if (s->quiet_since == INFINITY) {
             s->quiet_since = t;
         } else if (t - s->quiet_since >= P_QUIET_HOLD) {
@@ -1001,12 +1012,10 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
             }
             return 1;
         }
-        return t - s->upright_since >= TD_STAIR_STOP_S && !s->step_to;
     } else {
         s->quiet_since = INFINITY;
-        s->upright_since = INFINITY;
     }
-    return 0;
+    return t - s->upright_since >= TD_STAIR_STOP_S && !s->step_to;
 }
 
 static void td_learn_seat(td_state *s, double t, double dt, double load) {
@@ -1264,6 +1273,7 @@ void td_reset(td_state *s) {
     s->stop_from = TD_WALK;
     s->step_to = 0;
     s->stair_own = 0;
+    s->level_seen = 0;
     s->seat_since = INFINITY;
     s->t_last = -INFINITY;
     s->pend_leg = -1;
@@ -1543,6 +1553,7 @@ void td_set_mode(td_state *s, int mode) {
         s->quiet_since = s->upright_since = INFINITY; /* a standing under way does not undo it at once */
         s->stop_t = -INFINITY;
         s->stair_own = 0; /* a stair mode given, not detected */
+        s->level_seen = 0;
     }
 }
 
