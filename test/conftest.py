@@ -79,6 +79,28 @@ def ascent_course(seed):
     return simulate("stand:2,walk:6,stairs_up:8,walk:6,stand:2", Subject(name="m", rate_hz=200.0), seed=seed)
 
 
+def over_extended_ascent(seed, d_deg):
+    """``ascent_course(seed)`` whose stair stances go ``d_deg`` further back: inside the stair-ascent label every
+    thigh angle below its standing angle is pushed down, by up to ``d_deg`` once 5 deg below (a wearer whose
+    trailing thigh extends further on the stairs: -15 deg and past at the end of some stair stances for 9)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from transition_detector.modes import Mode
+
+    rec = ascent_course(seed)
+    sa = rec.mode == int(Mode.STAIR_ASCENT)
+    out = {}
+    for leg in ("left", "right"):
+        th = getattr(rec, f"thigh_{leg}_deg").copy()
+        stand = float(np.median(th[:int(1.5 / (rec.t_s[1] - rec.t_s[0]))]))
+        ramp = np.clip((stand - th) / 5.0, 0.0, 1.0)
+        th[sa] -= d_deg * ramp[sa]
+        out[f"thigh_{leg}_deg"] = th
+    return replace(rec, **out)
+
+
 def stuck_mid_swing_on_stairs(rec):
     """``rec`` with its right insole stuck at half its largest load from half-way up a right swing's flexion on
     the stairs to the end (a heel strike to the load while the thigh still flexes fast)."""

@@ -1232,6 +1232,17 @@ def test_an_ascent_ends_at_the_level_step_also_when_its_heel_strike_is_seen_earl
         assert out[1].value <= -15.0 and out[1].threshold == -15.0, out[1]
 
 
+def test_the_double_support_reading_leaves_a_stair_stance_that_turns_near_the_cut_alone():
+    """A stair's trailing thigh reaches its furthest back slowly, near its turning point; a level one passes the
+    cut mid-extension.  The double-support reading judges only while the thigh still goes back at 60 deg/s or
+    faster: a wearer whose stair stances go 9 deg further back (-15.1 deg at one, seed 1) keeps the ascent; without
+    the speed condition that stance gave an SA->W mid-flight and a W->SA back."""
+    from conftest import over_extended_ascent
+
+    out = replay(over_extended_ascent(1, 9.0), Detector.from_yaml()).transitions
+    assert [tr.name for tr in out] == ["walk_to_stair_ascent", "stair_ascent_to_walk"], out
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_a_low_stair_swing_under_the_w_sa_cut_is_caught_at_its_landing(seed):
     """A wearer whose stair swings peak lower (stair_peak_deg 46: ICF-1 about 40 deg, a few degrees under the

@@ -421,6 +421,14 @@ def test_an_ascent_whose_level_step_is_seen_early_ends_the_same(lib):
     assert [t[4] for t in trs] == [FEATURE_IDS["icf1"], FEATURE_IDS["stance_min"]]  # the double support ended it
 
 
+def test_an_over_extended_stair_stance_is_the_same(lib):
+    from conftest import over_extended_ascent
+
+    trs = _assert_same(_rows(over_extended_ascent(1, 9.0)), Detector.from_yaml(), CDetector(lib),
+                       "stair stances 9 deg further back")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]  # the speed condition held the ascent
+
+
 def test_a_low_stair_swing_caught_at_its_landing_is_the_same(lib):
     rec = synth.simulate("stand:2,walk:6,stairs_up:8,walk:6,stand:2",
                          synth.Subject(name="m", rate_hz=200.0, stair_peak_deg=46.0), seed=0)
