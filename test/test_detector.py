@@ -1281,6 +1281,15 @@ def test_a_stop_on_the_level_ends_the_stairs_though_the_thighs_tremble_past_the_
     assert out[0].feature == "standing_s" and out[0].t_s - 1.5 <= 0.5, out[0]
 
 
+def test_a_long_striding_walker_landing_with_the_thigh_high_is_no_stair_step():
+    """A walker with 1.5 times the usual range of motion lands level steps at hs_angle 33-34 deg with swings
+    inside the stair step's ICF-1 window: only the other thigh, 25-35 deg behind at the landing (on a stair it
+    stands a step below, near vertical), tells the step from a stair.  20 s of walking: no transition (without the
+    `contra_hs` gate, W->SA / SA->W pairs from the first strides)."""
+    rec = simulate("stand:2,walk:20,stand:2", Subject(name="b", rate_hz=200.0, rom_scale=1.5), seed=1)
+    assert replay(rec, Detector.from_yaml()).transitions == []
+
+
 def test_the_stair_step_waits_for_a_clear_level_heel_strike_after_a_transition():
     """The stair step's ICF-1 window starts where the SA->W exit on ICF-1 ends (the W->SA cut less
     `stair_hysteresis_deg`).  A misaligned wearer without a warm-up (ROM x 0.68, S1000-15) reads stair swings on
