@@ -985,7 +985,7 @@ class Detector:
         if not self._level_seen or self._one_step and leg.t_swing <= self._t_last:
             return None
         x = self._feature(leg, "hs_angle")
-        if x >= self._stair_hs and self._feature(leg, "icf1") > self._stair_near and c >= _LEVEL_CONTRA_DEG:
+        if x >= self._stair_hs and self._feature(leg, "icf1") > self._stair_near and c == c:  # (NaN: no support)
             return self._fire(t_s, Mode.STAIR_ASCENT, leg.name, "hs_angle", x, self._stair_hs,
                               f"stair step (hs_angle at {leg.name} HS)")
         return None

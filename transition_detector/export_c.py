@@ -105,8 +105,9 @@ def _cname(name: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in name)
 
 
-def _rules(config: DetectorConfig) -> tuple[dict, dict]:
-    """Per mode, [spec, classifier, gates] as Detector._build_rules binds them; the walking-side cuts."""
+def _rules(config: DetectorConfig) -> tuple[dict, dict, float]:
+    """Per mode, [spec, classifier, gates] as Detector._build_rules binds them; the walking-side cuts; the W->SA
+    cut less stair_hysteresis_deg (Detector._stair_near: a swing this high is no clear level one)."""
     ev = config.events
     rules: dict[Mode, list] = {m: [] for m in Mode}
     for spec in TRANSITIONS:
@@ -130,13 +131,7 @@ def _rules(config: DetectorConfig) -> tuple[dict, dict]:
             lo = config.classifiers[spec.name].intervals[0][0]
             if math.isfinite(lo):
                 walk_cuts[spec.feature] = lo
-    return rules, walk_cuts
-
-
-def _stair_near(config: DetectorConfig) -> float:
-    """Detector._stair_near: the W->SA cut less stair_hysteresis_deg (a swing this high is no clear level one)."""
-    lo = config.classifiers["walk_to_stair_ascent"].intervals[0][0]
-    return lo - config.events.stair_hysteresis_deg if math.isfinite(lo) else math.inf
+    return rules, walk_cuts, entry.get(Mode.STAIR_ASCENT, math.inf)
 
 
 def _params(ev) -> str:
@@ -220,8 +215,8 @@ def _decide_cases(rules: dict) -> str:
 def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, str]:
     """The (C source, header) text for ``config`` (threshold back end)."""
     guard = _cname(name).upper() + "_H"
-    rules, walk_cuts = _rules(config)
-    params = _params(config.events) + f"static const double P_STAIR_NEAR = {_d(_stair_near(config))};\n"
+    rules, walk_cuts, stair_near = _rules(config)
+    params = _params(config.events) + f"static const double P_STAIR_NEAR = {_d(stair_near)};\n"
     funcs = _deciders(config)
     decide = _decide_cases(rules)
     # -- the adaptation's walking-side cuts -------------------------------------------------
@@ -892,7 +887,7 @@ static int td_stair_step(td_state *s, double t, const td_leg *g, int leg, td_tra
     if (!s->level_seen || (P_ONE_STEP && g->t_swing <= s->t_last))
         return 0;
     x = td_feature(s, g, TD_F_HS_ANGLE);
-    if (x >= P_STAIR_HS && td_feature(s, g, TD_F_ICF1) > P_STAIR_NEAR && c >= TD_LEVEL_CONTRA_DEG)
+    if (x >= P_STAIR_HS && td_feature(s, g, TD_F_ICF1) > P_STAIR_NEAR && c == c) /* (NaN: no supporting thigh) */
         return td_fire(s, t, TD_STAIR_ASCENT, leg, TD_F_HS_ANGLE, x, P_STAIR_HS, out);
     return 0;
 }
