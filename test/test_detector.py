@@ -892,6 +892,64 @@ def test_a_heel_strike_whose_other_foot_read_airborne_all_its_swing_names_that_i
     assert named - t0 <= 1.2, named - t0
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_an_insole_stuck_loaded_just_before_the_other_foot_lands_is_named_at_that_foot_s_toe_off(seed):
+    """The other foot lands, takes the weight and gives it back; a live insole under the stance foot moves by far
+    more than fault_load_tol_n meanwhile.  One that read one value from just before that landing to its toe-off is
+    stuck: named at that toe-off, half a stride before the other foot's next heel strike could.  The liveness
+    check (the stuck foot's own thigh swinging fault_thigh_range_deg) is put out of reach here, as a short
+    stopping swing at the bottom of a flight is (S5000-26: 18 deg), so only the toe-off can name it."""
+    from transition_detector import faults
+
+    rec = simulate("stand:2,walk:12", Subject(name="t", rate_hz=200.0), seed=seed)
+    t, ll = rec.t_s, rec.load_left_n
+    on = np.flatnonzero((ll[1:] >= 40.0) & (ll[:-1] < 40.0)) + 1
+    k = on[np.searchsorted(t[on], 6.0)]  # a left heel strike in steady walking
+    off = k + np.flatnonzero(ll[k:] < 20.0)[0]  # its toe-off
+    assert rec.load_right_n[k - 6] > 100.0  # the right foot stands when its insole sticks
+    bad = faults.stuck_insole(rec, "right", float(t[k - 6]), float(t[-1]))
+    det = Detector.from_yaml(fault_thigh_range_deg=90.0)
+    named = None
+    for row in bad.rows():
+        det.update(*row)
+        if named is None and "insole_right_stuck" in det.active_faults:
+            named = row[0]
+    assert named is not None and abs(named - t[off]) <= 0.011, (named, t[off])
+    assert det.transitions == 0
+
+
+def test_an_insole_stuck_in_the_last_stair_stance_lets_the_descent_end_at_the_other_foot_s_toe_off():
+    """S5000-26: the left insole sticks loaded 30 ms before the right foot lands on the floor, and the left's
+    stopping swing (18 deg) is too short for the liveness check.  Named at the right toe-off, that toe-off, its
+    thigh 14 deg behind standing, ends the descent (34.5 s; clean: 34.43 s at the left heel strike the fault
+    hides) instead of the stop at 35.27 s, 1.8 s after the label."""
+    import itertools
+
+    from transition_detector import faults
+    from transition_detector.sources import synthetic_population
+
+    rec = next(itertools.islice(synthetic_population(40, seed=5000), 26, None))
+    bad = faults.stuck_insole(rec, "left", 33.84, 78.96)
+    ends = [tr for tr in replay(bad, Detector.from_yaml()).transitions
+            if tr.name == "stair_descent_to_walk" and 33.0 < tr.t_s < 36.0]
+    assert len(ends) == 1 and ends[0].feature == "to_angle" and 34.4 < ends[0].t_s < 34.6, ends
+
+
+def test_with_an_insole_dead_the_descent_ends_at_a_level_icf2_inside_the_hysteresis_band():
+    """S1000-03, its right insole dead since 37.1 s: the first level heel strike after the descent (44.57 s, the
+    label at 44.06) has ICF-2 8.2 deg, under the SD->W cut (10.8) but inside the band below the W->SD cut that
+    the exit needs while both insoles live (7.6).  With one dead, the W->SD it would undo needed the other
+    thigh's rise, so the exit takes the plain cut: walk there, not 1.4 s later at the stop."""
+    from transition_detector import faults
+    from transition_detector.sources import synthetic_population
+
+    rec = list(synthetic_population(4, seed=1000))[3]
+    bad = faults.zero_insole(rec, "right", 37.093, 86.549)
+    ends = [tr for tr in replay(bad, Detector.from_yaml()).transitions
+            if tr.name == "stair_descent_to_walk" and 40.0 < tr.t_s < 48.0]
+    assert [(round(tr.t_s, 3), tr.feature) for tr in ends] == [(44.572, "icf2")], ends
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_a_descent_ends_at_the_floor_with_either_insole_dead(seed):
     """The leading foot's heel strike onto the floor reads the trailing thigh still flexed on the last stair;

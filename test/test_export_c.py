@@ -7,6 +7,7 @@ leg, feature, and the exact stamp, value and threshold), the mode and the
 staleness at every sample, the counters and what was learnt about the wearer
 must be identical to the Python ``Detector.update``.
 """
+import itertools
 import math
 import shutil
 import subprocess
@@ -394,6 +395,22 @@ def test_an_insole_stuck_mid_stance_is_named_at_the_other_heel_strike_the_same(l
                                               rec.load_right_n)]
     _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stuck mid-stance")
     assert DEAD[-1]  # the thigh-only path ran
+
+
+def test_an_insole_stuck_in_the_last_stair_stance_named_at_the_other_toe_off_is_the_same(lib):
+    rec = next(itertools.islice(sources.synthetic_population(40, seed=5000), 26, None))
+    bad = faults.stuck_insole(rec, "left", 33.84, 78.96)  # S5000-26 as robustness injects it
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "stuck in the last stair stance")
+    ends = [t for t in trs if t[2] == int(Mode.WALK) and 33.0 < float.fromhex(t[5]) < 36.0]
+    assert [t[4] for t in ends] == [FEATURE_IDS["to_angle"]], ends
+
+
+def test_a_descent_exit_inside_the_band_with_an_insole_dead_is_the_same(lib):
+    rec = list(sources.synthetic_population(4, seed=1000))[3]
+    bad = faults.zero_insole(rec, "right", 37.093, 86.549)  # S1000-03: exits at 44.572 s on ICF-2 8.2 deg
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "a dead insole's exit inside the band")
+    assert any(t[2] == int(Mode.WALK) and t[4] == FEATURE_IDS["icf2"] and 44.5 < float.fromhex(t[5]) < 44.6
+               for t in trs), trs
 
 
 @pytest.mark.parametrize("seed", range(2))

@@ -474,7 +474,8 @@ class Detector:
                 hi = entry.get(spec.source, math.inf)
                 for i, r in enumerate(rules[spec.source]):
                     if r[3] is Mode.WALK and math.isfinite(hi):
-                        rules[spec.source][i] = r[:5] + (r[5] + ((spec.feature, _at_most(hi)),),)
+                        band = _at_most(hi) if spec.source is Mode.STAIR_ASCENT else self._at_most_live(hi)
+                        rules[spec.source][i] = r[:5] + (r[5] + ((spec.feature, band),),)
         # what a firing rule reports, built once: the cut ends nearest_threshold reads, mode_reason per leg
         # (a transition runs every few seconds, with cold caches: the less it builds, the shorter that step)
         self._rules = {m: tuple(r + (r[4].cut_ends(),
@@ -488,6 +489,14 @@ class Detector:
                 lo = config.classifiers[spec.name].intervals[0][0]
                 if math.isfinite(lo):
                     self._walk_cuts[spec.feature] = lo
+
+    def _at_most_live(self, hi: float):
+        """The descent exit's band while both insoles live: with one dead, the W->SD it would undo needed the
+        other thigh's rise to fire (no toe-off to wait for), and the level steps after a descent land their
+        ICF-2 inside the band (7.6-10.8 deg with hs_angle past its gate: 60 heel strikes in walk labels of
+        110 synthetic and 60 independent recordings, against 5 inside descent labels)."""
+        left, right = self._left, self._right
+        return lambda x: x <= hi or left.dead or right.dead
 
     @classmethod
     def from_yaml(
@@ -849,10 +858,10 @@ class Detector:
         if (evl | evr) & (_CROSS | _RISE):
             evl = self._gate_cross(t_s, evl, left, right)
             evr = self._gate_cross(t_s, evr, right, left)
+        if (evl | evr) & (_HS | _TO) and self._airborne_other(t_s, evl, evr):
+            lc = left.contact or left.dead
+            rc = right.contact or right.dead
         if (evl | evr) & _HS:
-            if self._airborne_other(t_s, evl, evr):
-                lc = left.contact or left.dead
-                rc = right.contact or right.dead
             # the other thigh, if its foot supports the body (a descent step lands while the trailing foot
             # still stands on the upper step; a contact seen late finds that foot already swinging)
             if evl & _HS:
@@ -901,6 +910,11 @@ class Detector:
         one that read loaded but did not move by ``fault_load_tol_n`` all through this foot's swing, after it had
         moved in that stance (single support moves a live foot's load by a tenth of the body weight or more; a
         contact switch, or a load filled in at a constant value, reads one value through the whole stance).
+        A toe-off judges a loaded one the same way over this foot's stance: still since before this foot landed
+        (the weight this foot took and now gives back moved no load there: S5000-26's insole, stuck before a last
+        stair swing too short for the liveness check's 20 deg, is named a stance sooner, so its descent ends at
+        the toe-off on the floor).  Not an airborne one: contacts taken from foot kinematics (Camargo) read
+        flights of 0.2 s and more, so a foot leaving while the other reads airborne names nothing.
         Only for a gait stride (this thigh moved ``_GAIT_STRIDE_DEG`` from stance to swing), not while
         seated, where a foot may rest off the floor while the other shifts, and not when both feet left
         the ground together (within ``_FLIGHT_LEAD_S``: a two-footed hop, a swing-through crutch step)."""
@@ -909,11 +923,15 @@ class Detector:
         named = False
         stride = _GAIT_STRIDE_DEG * self._scale
         for leg, other, ev in ((self._left, self._right, evl), (self._right, self._left, evr)):
-            if not (ev & _HS and leg.rom >= stride) or other.dead:
+            if not (ev & (_HS | _TO) and leg.rom >= stride) or other.dead:
                 continue
-            if (other.t_change < leg.t_swing - _FLIGHT_LEAD_S if not other.contact
-                    else other.stance_moved and other.t_anchor < leg.t_swing
-                    and other.anchor < other.lmax - other._tol):  # (not at its ceiling: a saturating insole)
+            if not other.contact:  # airborne since before this swing (at a toe-off: nothing, above)
+                dead = ev & _HS and other.t_change < leg.t_swing - _FLIGHT_LEAD_S
+            else:  # loaded, moved in its stance, then still since before this swing (at a toe-off: this stance)
+                since = leg.t_swing if ev & _HS else leg.t_hs
+                dead = other.stance_moved and other.t_anchor < since \
+                    and other.anchor < other.lmax - other._tol  # (not at its ceiling: a saturating insole)
+            if dead:
                 other.t_flag = t_s
                 other.die()
                 named = True

@@ -112,7 +112,7 @@ def _rules(config: DetectorConfig) -> tuple[dict, dict, float]:
     rules: dict[Mode, list] = {m: [] for m in Mode}
     for spec in TRANSITIONS:
         cfg = config.classifiers[spec.name]
-        gates = [(g.feature, g.intervals) for g in cfg.gates]
+        gates = [(g.feature, g.intervals, False) for g in cfg.gates]  # (feature, intervals, only while both live)
         rules[spec.source].append([spec, cfg, gates])
     entry = {}
     for spec in TRANSITIONS:
@@ -123,8 +123,8 @@ def _rules(config: DetectorConfig) -> tuple[dict, dict, float]:
         if spec.source in (Mode.STAIR_ASCENT, Mode.STAIR_DESCENT) and spec.target is Mode.WALK:
             hi = entry.get(spec.source, math.inf)
             for r in rules[spec.source]:
-                if r[0].target is Mode.WALK and math.isfinite(hi):
-                    r[2] = r[2] + [(spec.feature, ((-math.inf, hi),))]  # _at_most(hi): x <= hi
+                if r[0].target is Mode.WALK and math.isfinite(hi):  # _at_most(hi): x <= hi; the descent's
+                    r[2] = r[2] + [(spec.feature, ((-math.inf, hi),), spec.source is Mode.STAIR_DESCENT)]  # live
     walk_cuts: dict[str, float] = {}
     for spec in TRANSITIONS:
         if spec.source is Mode.WALK and spec.feature in _SCALED and not config.classifiers[spec.name].gates:
@@ -200,8 +200,9 @@ def _decide_cases(rules: dict) -> str:
             lines.append("                s->decisions++;\n")
             lines.append(f"                x = td_feature(s, g, {_FEAT_C[spec.feature]});\n")
             cond = [f"dec_{n}(x)"]
-            for f, ivs in gates:
-                cond.append("(" + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")")
+            for f, ivs, live in gates:  # (Detector._at_most_live: the descent exit's band, both insoles live)
+                both = "s->left.dead || s->right.dead || " if live else ""
+                cond.append("(" + both + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")")
             lines.append(f"                if ({' && '.join(cond)})\n")
             fire = "td_descent(s, t, " if spec.target is Mode.STAIR_DESCENT else f"td_fire(s, t, {_MODE_C[spec.target]}, "
             lines.append(f"                    return {fire}leg, {_FEAT_C[spec.feature]}, x, near_{n}(x), out);\n")
@@ -929,15 +930,19 @@ static double td_contra_left(const td_state *s, double t, const td_leg *o) {
 }
 
 /* _Detector._airborne_other: no flight phase in walking; a heel strike whose other foot has read airborne
- * since before this foot's swing began shows that insole dead until its load moves */
+ * since before this foot's swing began shows that insole dead until its load moves; a toe-off, one still and
+ * loaded all through this foot's stance */
 static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *g, td_leg *o) {
+    double since;
     if (s->mode == TD_SIT)
         return 0;
-    if (!(ev & TD_HS) || !(g->rom >= TD_GAIT_STRIDE_DEG * s->scale) || o->dead)
+    if (!(ev & (TD_HS | TD_TO)) || !(g->rom >= TD_GAIT_STRIDE_DEG * s->scale) || o->dead)
         return 0;
-    /* airborne since before this swing; or loaded, moved in that stance, then constant all through this swing */
-    if (!o->contact ? o->t_change < g->t_swing - TD_FLIGHT_LEAD_S
-                    : o->stance_moved && o->t_anchor < g->t_swing && o->anchor < o->lmax - P_TOL) {
+    since = (ev & TD_HS) ? g->t_swing : g->t_hs; /* this foot's swing, or (a toe-off) its stance */
+    /* airborne since before this swing (not at a toe-off: kinematic contacts read flights); or loaded, moved in
+     * that stance, then constant all through this swing or stance */
+    if (!o->contact ? (ev & TD_HS) && o->t_change < since - TD_FLIGHT_LEAD_S
+                    : o->stance_moved && o->t_anchor < since && o->anchor < o->lmax - P_TOL) {
         o->t_flag = t;
         leg_die(o);
         return 1;
@@ -1502,13 +1507,15 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         evl = td_gate_cross(t, evl, L, R);
         evr = td_gate_cross(t, evr, R, L);
     }
-    if ((evl | evr) & TD_HS) {
+    if ((evl | evr) & (TD_HS | TD_TO)) {
         int named = td_airborne_other(s, t, evl, L, R); /* left first, as detector.py */
         named |= td_airborne_other(s, t, evr, R, L);
         if (named) {
             lc = L->contact || L->dead;
             rc = R->contact || R->dead;
         }
+    }
+    if ((evl | evr) & TD_HS) {
         if (evl & TD_HS)
             L->contra_hs = rc ? R->tf - R->ref : td_contra_left(s, t, R);
         if (evr & TD_HS)
