@@ -63,3 +63,22 @@ def test_the_real_stopping_step_is_no_descent_because_the_other_foot_stays_down(
     assert [(tr.target, tr.feature) for tr in at_hs][:1] == [(Mode.STAIR_DESCENT, "icf2")]
     assert 13.0 < at_hs[0].value < 14.0
     assert replay(rec, Detector.from_yaml()).transitions == []
+
+
+def test_a_stopping_step_on_a_constant_kinematic_load_waits_for_its_toe_off():
+    """Between the force plates the reader fills a constant half body weight: a load that never moved in its
+    stance is a contact from kinematics, whose toe-off edge comes.  cw_slow with every thigh's range of motion
+    x 1.3 about its standing angle (a larger wearer) and contacts 50 ms late: a stopping step meets the W->SD box
+    (ICF-2 10.8, other thigh 7.4 deg), and the standing thigh wobbles 2 deg on that constant load.  The wobble
+    is no toe-off: no transition (it was W->SD, then SD->W at the stop)."""
+    import dataclasses
+
+    from transition_detector import faults
+
+    (path,) = [p for p in TRIALS if "cw_slow" in str(p) and "ccw" not in str(p)]
+    rec = read_camargo(path)
+    stand_l, stand_r = 4.25, 7.30  # its quiet-standing thigh angles (median over 0.5 s of double support)
+    big = dataclasses.replace(rec, thigh_left_deg=stand_l + 1.3 * (rec.thigh_left_deg - stand_l),
+                              thigh_right_deg=stand_r + 1.3 * (rec.thigh_right_deg - stand_r))
+    late = faults.shift_contacts(big, 0.05)
+    assert replay(late, Detector.from_yaml()).transitions == []

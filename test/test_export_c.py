@@ -493,3 +493,19 @@ def test_a_sit_down_whose_second_thigh_follows_late_is_the_same(lib):
     r, _ = late_following_sit(0, 0.5)
     trs = _assert_same(_rows(r), Detector.from_yaml(), CDetector(lib), "a sit-down whose second thigh follows late")
     assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)]
+
+
+def test_a_stopping_step_on_a_constant_kinematic_load_is_the_same(lib):
+    import dataclasses
+
+    from conftest import camargo_trials
+    from transition_detector.camargo import read_camargo
+
+    trials = [p for p in camargo_trials() if "cw_slow" in str(p) and "ccw" not in str(p)]
+    if not trials:
+        pytest.skip("../shared/data/camargo_gt21 not present")
+    rec = read_camargo(trials[0])  # test_camargo's larger wearer: range of motion x 1.3, contacts +50 ms
+    big = dataclasses.replace(rec, thigh_left_deg=4.25 + 1.3 * (rec.thigh_left_deg - 4.25),
+                              thigh_right_deg=7.30 + 1.3 * (rec.thigh_right_deg - 7.30))
+    trs = _assert_same(_rows(faults.shift_contacts(big, 0.05)), Detector.from_yaml(), CDetector(lib), "kinematic")
+    assert trs == []

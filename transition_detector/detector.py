@@ -1241,7 +1241,10 @@ class Detector:
         first swing the descent assistance changes); after a stopping step both feet stay down and it lapses.
         A dead insole's toe-off is its thigh flexing ``_DEAD_TO_RISE_DEG`` above its angle at the heel
         strike, at any time since then (after a stopping step the stance thigh stands still or extends); so is
-        that of an insole whose load has not moved for ``_STILL_LOAD_S`` (stuck, not yet named)."""
+        that of an insole whose load has not moved for ``_STILL_LOAD_S`` after it moved in this stance (stuck, not
+        yet named).  A load that has not moved all stance is a contact switch or a contact from kinematics, whose
+        toe-off edge comes: it is waited for (a Camargo stopping step with its range of motion x 1.3 and contacts
+        +50 ms: the standing thigh wobbled 2 deg on a constant kinematic load, and W->SD fired)."""
         until, other, theta0, args = self._pend
         if self._mode is not Mode.WALK or t_s > until:
             self._pend = None
@@ -1250,7 +1253,7 @@ class Detector:
             self._pend_top = other.tf  # the thigh's highest since the heel strike (the insole may die later)
         if (evl if other is self._left else evr) & _TO and not other.dead:
             how = f"{other.name} toe-off"
-        elif other.dead or t_s - other.t_anchor >= _STILL_LOAD_S:
+        elif other.dead or t_s - other.t_anchor >= _STILL_LOAD_S and other.stance_moved:
             if self._pend_top - theta0 < _DEAD_TO_RISE_DEG * self._scale:
                 return None
             how = f"{other.name} thigh leaving its stance (insole {'dead' if other.dead else 'not moving'})"

@@ -852,7 +852,7 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
     if (o->tf > s->pend_top)
         s->pend_top = o->tf;
     if (((evo & TD_TO) && !o->dead) ||
-        ((o->dead || t - o->t_anchor >= TD_STILL_LOAD_S) && s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale)) {
+        ((o->dead || (t - o->t_anchor >= TD_STILL_LOAD_S && o->stance_moved)) && s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale)) {
         s->pend_leg = -1;
         return td_fire(s, t, TD_STAIR_DESCENT, leg, s->pend_feature, s->pend_x, s->pend_thr, out);
     }
