@@ -149,3 +149,44 @@ def revive_at_landing(rec, leg):
     load = getattr(rec, f"load_{leg}_n")
     i = next(i for i in range(1, len(t)) if load[i - 1] < 40.0 <= load[i] and t[i] > t_walk - 0.3)
     return faults.zero_insole(rec, leg, t_walk - 4.0, float(t[i]))
+
+
+def seated_activity(kind, seed):
+    """A 200 Hz stand, 14 s sitting and stand-up (walking after it) with something a real wearer does while seated:
+    ``"cross"`` (the left leg crossed over the right 3-10 s into the sitting: its thigh 20 deg higher, its foot
+    off the floor), ``"lean_back"`` (both thighs 12 deg lower for 5 s, as a pelvis-frame hip encoder reads a
+    wearer leaning back, the feet's loads unchanged) or ``"asym"`` (a hemiparetic wearer: 80 % of every foot load
+    on the left, 20 % on the right).  The stand-up begins with 0.5 s of trunk flexion, the thighs on the seat.
+    Returns ``(recording, the stand-up's label time)``."""
+    import numpy as np
+
+    from transition_detector.modes import Mode
+    from transition_detector.recording import Recording
+    from transition_detector.synth import Subject, simulate
+
+    rec = simulate("stand:3,sit:14,stand:2,walk:4,stand:2", Subject(name=kind, rate_hz=200.0, rise_momentum_s=0.5),
+                   seed=seed)
+    t = rec.t_s
+    sit = np.flatnonzero(rec.mode == int(Mode.SIT))
+    t_sit, t_up = t[sit[0]] + 2.0, t[sit[-1] + 1]  # seated by then; the stand-up's label
+
+    def bump(a, b, ramp=0.5):  # 0 -> 1 over ramp from a, 1 -> 0 over ramp to b, smooth
+        x = np.clip(np.minimum(t - a, b - t) / ramp, 0.0, 1.0)
+        return 0.5 - 0.5 * np.cos(np.pi * x)
+
+    thl, thr = rec.thigh_left_deg.copy(), rec.thigh_right_deg.copy()
+    ll, lr = rec.load_left_n.copy(), rec.load_right_n.copy()
+    if kind == "cross":
+        a, b = t_sit + 1.0, t_sit + 8.0
+        thl += 20.0 * bump(a, b)
+        ll[(t > a - 0.05) & (t < b - 0.2)] = 0.0  # the foot leaves the floor as the thigh begins to rise
+    elif kind == "lean_back":
+        m = bump(t_sit + 1.0, t_sit + 6.0)
+        thl -= 12.0 * m
+        thr -= 12.0 * m
+    elif kind == "asym":
+        total = ll + lr
+        ll, lr = 0.8 * total, 0.2 * total
+    else:
+        raise ValueError(kind)
+    return Recording(t, thl, thr, ll, lr, mode=rec.mode, name=kind), float(t_up)

@@ -573,6 +573,58 @@ def test_contact_switches_are_not_named_stuck_after_a_sitting_and_the_flight_aft
     assert found is not None and found - ups[0] < 1.0
 
 
+@pytest.mark.parametrize("seed", (0, 1, 3))
+@pytest.mark.parametrize("kind", ("cross", "lean_back", "asym"))
+def test_what_a_seated_wearer_does_is_no_stand_up_and_the_stand_up_comes_at_seat_off(kind, seed):
+    """Crossed legs: the crossed thigh's seated angle is not learnt while its foot is off the floor, so
+    uncrossing is no rise (it was S->W 5.5-6.3 s before the stand-up), and that foot's insole is not named zero
+    (seated, a foot off the floor is no fault and a thigh's rise no swing).  Leaning back 12 deg (a pelvis-frame hip
+    encoder): the thighs leave their seated angles with the feet no more loaded than seated, no rise (S->W 12 s
+    early).  A hemiparetic wearer with 80 % of the load on one foot: seat-off asks each foot for 1.5 x its own
+    seated load, not 0.3 x the standing load (the thigh's rise decided, 0.8-0.9 s after the label)."""
+    from conftest import seated_activity
+
+    rec, up = seated_activity(kind, seed)
+    det, ups, named = Detector.from_yaml(), [], set()
+    for row in rec.rows():
+        tr = det.update(*row)
+        if tr is not None and tr.name == "sit_to_walk":
+            ups.append(tr)
+        named |= set(det.active_faults) if row[0] < up else set()
+    assert len(ups) == 1 and 0.0 < ups[0].t_s - up <= 0.5 and ups[0].feature == "foot_load", (up, ups)
+    assert not named, named
+
+
+def test_a_posture_held_corrects_a_mode_given_wrong():
+    """Sit with both thighs upright for standing_hold_s is walk; walk with both thighs seated and still, the feet
+    carrying the seated load, is sit, and the stand-up after it is still seen at seat-off."""
+    from conftest import seated_activity
+
+    rec, up = seated_activity("asym", 0)
+    t = rec.t_s
+    t_given = up - 6.0  # seated and still by then
+    det = Detector.from_yaml()
+    got = []
+    for row in rec.rows():
+        if row[0] == t[np.searchsorted(t, t_given)]:
+            det.set_mode(Mode.WALK)
+        tr = det.update(*row)
+        if tr is not None and row[0] > t_given:
+            got.append((tr.name, tr.feature, round(tr.t_s - t_given, 2)))
+    assert got[0][:2] == ("walk_to_sit", "posture") and 0.5 <= got[0][2] <= 0.6, got
+    assert got[1][:2] == ("sit_to_walk", "foot_load"), got
+    det = Detector.from_yaml()
+    walking = up + 3.0
+    got = []
+    for row in rec.rows():
+        if row[0] == t[np.searchsorted(t, walking)]:
+            det.set_mode(Mode.SIT)
+        tr = det.update(*row)
+        if tr is not None and row[0] > walking:
+            got.append((tr.name, tr.feature, round(tr.t_s - walking, 2)))
+    assert got[:1] == [("sit_to_walk", "posture", got[0][2])] and 0.5 <= got[0][2] <= 0.6, got
+
+
 def test_an_insole_stuck_high_under_a_seated_wearer_is_no_stand_up():
     """Seat-off needs each foot to take its share: one insole stuck at the body weight (or 2000 N) while the
     wearer sits made both loads' sum pass the standing load at once, a false S->W 2 s before the stand-up."""

@@ -509,3 +509,34 @@ def test_a_stopping_step_on_a_constant_kinematic_load_is_the_same(lib):
                               thigh_right_deg=7.30 + 1.3 * (rec.thigh_right_deg - 7.30))
     trs = _assert_same(_rows(faults.shift_contacts(big, 0.05)), Detector.from_yaml(), CDetector(lib), "kinematic")
     assert trs == []
+
+
+@pytest.mark.parametrize("kind", ("cross", "lean_back", "asym"))
+def test_what_a_seated_wearer_does_is_the_same(lib, kind):
+    from conftest import seated_activity
+
+    rec, up = seated_activity(kind, 0)
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), kind)
+    assert [t[4] for t in trs if t[1] == int(Mode.SIT)] == [FEATURE_IDS["foot_load"]]
+
+
+@pytest.mark.parametrize("given", [Mode.WALK, Mode.SIT])
+def test_a_posture_held_after_a_mode_given_wrong_is_the_same(lib, given):
+    from conftest import seated_activity
+
+    rec, up = seated_activity("asym", 0)
+    at = int(np.searchsorted(rec.t_s, up - 6.0 if given is Mode.WALK else up + 3.0))
+    det, cd = Detector.from_yaml(), CDetector(lib)
+    py, c = [], []
+    for i, row in enumerate(rec.rows()):
+        if i == at:
+            det.set_mode(given)
+            lib.td_set_mode(cd.state, int(given))
+        tr = det.update(*row)
+        if tr is not None:
+            py.append((i, int(tr.source), int(tr.target), tr.feature, _bits(tr.value), _bits(tr.threshold)))
+        tc = cd.update(*row)
+        if tc is not None:
+            c.append((i, tc[0], tc[1], {v: k for k, v in FEATURE_IDS.items()}[tc[4]], _bits(tc[5]), _bits(tc[6])))
+    assert c == py
+    assert any(i > at and f == "posture" for i, _, _, f, _, _ in py), py

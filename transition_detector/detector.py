@@ -93,9 +93,15 @@ _SEAT_OFF_FRAC = 0.85
 # feet carry 15-30 % of the body weight, so 3.5x is 50-105 %: near seat-off, above a seated shift of the feet)
 _SEAT_OFF_RATIO = 3.5
 _SEAT_OFF_MIN_ON = 5.0  # ... and never below this many contact_on_n (feet resting lightly, then placed, are no rise)
-_SEAT_OFF_EACH = 0.3  # ... each foot this share of it at least (an insole stuck high under a seated wearer is not it)
+# ... each foot this many times its own seated load at least (an insole stuck high under a seated wearer is not it;
+# "each foot 0.3 x the cut" refused a wearer rising with 75-80 % of the weight on one leg: helper probe, 0.9-1.0 s late)
+_SEAT_OFF_OWN = 1.5
 _SEAT_BAND_LO, _SEAT_BAND_HI = 0.75, 1.25  # the seated load is learnt from loads within this band of it
 _SEATED_LOAD_FRAC = 0.6
+# the thigh's rise off the seat is a stand-up only with the feet carrying this many times the seated load (where the
+# seat took weight, both insoles live): a pelvis-frame encoder reads leaning back 12 deg as the thighs leaving the seat
+# with the feet unloaded (105 against 100 N seated); a failed attempt's feet carry 2.4x (helper probe)
+_RISE_LOAD_RATIO = 1.2
 # on stairs, both feet loaded and both thighs still within _STAIR_STOP_BAND_DEG of their standing angles for
 # _STAIR_STOP_S is standing on the level (a bottom or top stop): on a flight the feet stand on different steps, one
 # thigh flexed, and double support lasts 0.1-0.2 s (measured: such a posture holds at most 52 ms inside a stair label,
@@ -149,6 +155,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
+        "seat_load",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -164,6 +171,7 @@ class _Leg:
         self._tol = cfg.fault_load_tol_n
         self.ref = cfg.standing_default_deg if cfg.standing_reference else 0.0
         self.seat = math.nan
+        self.seat_load = math.nan  # this foot's load seated still (learnt each sitting), N
         self.restart(0.0, 0.0, 0.0)
 
     def restart(self, t: float, theta: float, load: float) -> None:
@@ -530,6 +538,7 @@ class Detector:
         self._stair_own = False  # the stair mode now was detected (entered by _fire), not given
         self._level_seen = False  # a clear level heel strike (the other thigh behind) since the last transition
         self._seat_since = _INF
+        self._upright_sit = _INF  # a thigh upright since, in sit
         self._t_last = -math.inf
         # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
         self._pend = None
@@ -537,6 +546,7 @@ class Detector:
         self._left.ref = self._right.ref = self._ref0
         self._ref_new = True  # no standing seen yet: the first quiet standing sets the angles
         self._left.seat = self._right.seat = math.nan
+        self._left.seat_load = self._right.seat_load = math.nan
         self._w_stand = math.nan  # both feet's load standing quietly (learnt), N
         self._w_seat = math.nan  # both feet's load seated still (learnt each sitting), N
         for lg in (self._left, self._right):
@@ -589,6 +599,7 @@ class Detector:
         self._pend = None
         self._started = True  # an explicit mode is not overridden by the start-up posture
         self._quiet_since = self._upright_since = _INF  # a standing under way does not undo it at once
+        self._upright_sit = self._seat_since = _INF  # (nor a posture held: it counts from now)
         self._stop_t = -_INF
         self._stair_own = False  # a stair mode given, not detected: its stop says nothing of the wearer
         self._level_seen = False
@@ -820,7 +831,7 @@ class Detector:
             self._quiet_since = _INF
             self._upright_since = _INF
         if left.tf > left._b + left._h and right.tf > right._b + right._h:  # seated (the wearer's adapted boundary)
-            self._learn_seat(t_s, dt, left, right, ll + lr)
+            self._learn_seat(t_s, dt, left, right, ll, lr)
         else:
             self._seat_since = _INF
         if self._stale:
@@ -839,6 +850,10 @@ class Detector:
             tr = self._seat_off(t_s, ll, lr)
             if tr is not None:
                 return tr
+        if self._mode is Mode.SIT or self._mode is Mode.WALK and self._seat_since != _INF:
+            tr = self._posture_held(t_s, left, right, ll + lr)
+            if tr is not None:
+                return tr
         if self._mode is Mode.STAIR_ASCENT:
             tr = self._level_stance(t_s, left, right) or self._level_stance(t_s, right, left)
             if tr is not None:
@@ -849,15 +864,16 @@ class Detector:
                 return tr
         if not (evl or evr):
             return None
-        return self._events(t_s, evl, evr, lc, rc)
+        return self._events(t_s, evl, evr, lc, rc, ll + lr)
 
-    def _events(self, t_s: float, evl: int, evr: int, lc: bool, rc: bool) -> Transition | None:
-        """Gate, measure and decide this sample's gait events (``lc``/``rc``: the foot may be loaded)."""
+    def _events(self, t_s: float, evl: int, evr: int, lc: bool, rc: bool, load: float) -> Transition | None:
+        """Gate, measure and decide this sample's gait events (``lc``/``rc``: the foot may be loaded; ``load``:
+        both feet's, N)."""
         left = self._left
         right = self._right
         if (evl | evr) & (_CROSS | _RISE):
-            evl = self._gate_cross(t_s, evl, left, right)
-            evr = self._gate_cross(t_s, evr, right, left)
+            evl = self._gate_cross(t_s, evl, left, right, load)
+            evr = self._gate_cross(t_s, evr, right, left, load)
         if (evl | evr) & (_HS | _TO) and self._airborne_other(t_s, evl, evr):
             lc = left.contact or left.dead
             rc = right.contact or right.dead
@@ -1015,6 +1031,7 @@ class Detector:
         if target is self._stop_from and 0.0 <= t_s - self._stop_t <= _STEP_TO_S:
             self._step_to = True  # back on the stairs right after standing upright on them: a step-to wearer
         self._stair_own = target in _STAIRS
+        self._upright_sit = _INF
         self._level_seen = False
         self._mode = target
         self._active = self._rules[target]
@@ -1024,11 +1041,13 @@ class Detector:
         return Transition(source, target, t_s, leg, feature, x, cut)
 
     # -- events and gates --------------------------------------------------------
-    def _gate_cross(self, t_s: float, ev: int, leg: _Leg, other: _Leg) -> int:
+    def _gate_cross(self, t_s: float, ev: int, leg: _Leg, other: _Leg, load: float) -> int:
         """Keep a sit crossing only if it can be a sit-down or stand-up: both
         thighs together and moving the same way, not faster than a sit, feet loaded (both, for
         ``sit_min_double_support_s``, at the boundary; one, standing up from
-        the seated angle).  A rise becomes a CROSS event."""
+        the seated angle, the feet then carrying ``_RISE_LOAD_RATIO`` times the seated ``load`` where the seat took
+        weight: standing up moves weight onto the feet, leaning back or uncrossing the legs does not).  A rise
+        becomes a CROSS event."""
         cross = ev & _CROSS
         rise = ev & _RISE
         ev &= ~(_CROSS | _RISE)
@@ -1053,7 +1072,10 @@ class Detector:
             # as a swing's flexion peak, W->SA at ICF-1 70 deg)
             return ev | _CROSS
         if rise and (leg.contact or other.contact or leg.dead or other.dead):
-            return ev | _CROSS
+            ws, wt = self._w_seat, self._w_stand
+            if leg.dead or other.dead or not (ws < _SEATED_LOAD_FRAC * wt or ws == ws and wt != wt) \
+                    or load >= _RISE_LOAD_RATIO * ws:
+                return ev | _CROSS
         return ev
 
     def _quiet(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> bool:
@@ -1095,36 +1117,75 @@ class Detector:
             self._quiet_since = _INF
         return t_s - self._upright_since >= _STAIR_STOP_S and not self._step_to
 
-    def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> None:
-        """Seated posture (both thighs past the boundary, both still): learn
-        each thigh's seated angle, the reference of the stand-up event, and the feet's total ``load``."""
+    def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, ll: float, lr: float) -> None:
+        """Seated posture (both thighs past the boundary, both still): learn each thigh's seated angle, the
+        reference of the stand-up event, and the feet's loads, each and together.  A thigh whose foot is off the
+        floor while the other's is down is not resting on the seat (legs crossed: that thigh 20 deg higher), so its
+        seated angle keeps its last value (a crossed thigh's drifted seat made uncrossing a stand-up)."""
         q = self._quiet_v
         if -q < left.v < q and -q < right.v < q:
             if self._seat_since == _INF:
                 self._seat_since = t_s
             elif t_s - self._seat_since >= 0.5 * self._quiet_hold:
                 alive = not (left.dead or right.dead)
+                load = ll + lr
                 if left.seat != left.seat:  # first estimate of this sitting
                     left.seat = left.tf
                     right.seat = right.tf
                     self._w_seat = load if alive else math.nan
+                    left.seat_load = ll if alive else math.nan
+                    right.seat_load = lr if alive else math.nan
                 else:
                     k = dt / (self._seat_tau + dt)
-                    left.seat += k * (left.tf - left.seat)
-                    right.seat += k * (right.tf - right.seat)
+                    lc, rc = left.contact or left.dead, right.contact or right.dead
+                    if lc or not rc:
+                        left.seat += k * (left.tf - left.seat)
+                    if rc or not lc:
+                        right.seat += k * (right.tf - right.seat)
                     w = self._w_seat
                     if alive and (w != w or _SEAT_BAND_LO * w <= load <= _SEAT_BAND_HI * w):
                         # a steady seat only: the feet loading for a stand-up (thighs still on the seat) is not it
                         self._w_seat = load if w != w else w + k * (load - w)
+                        for lg, x in ((left, ll), (right, lr)):
+                            lg.seat_load = x if lg.seat_load != lg.seat_load else lg.seat_load + k * (x - lg.seat_load)
         else:
             self._seat_since = _INF
+
+    def _posture_held(self, t_s: float, left: _Leg, right: _Leg, load: float) -> Transition | None:
+        """The posture, held ``standing_hold_s``, corrects a missed stand-up or sit-down, as it decides at start:
+        in sit, a thigh below the sit boundary (near vertical: nobody sits so, and walking always has a stance thigh
+        there) is walk; in walk, both thighs seated
+        and still since the last transition, the feet carrying less than 1.5 times the seated load (or, before any
+        sitting, ``_SEATED_LOAD_FRAC`` of the standing load; a squat carries it all), insoles live, is sit.  A
+        failed first attempt that the thigh's rise took for a stand-up, and a wearer whose second thigh rose too
+        late for the stand-up gate, had left the mode wrong until the next movement (helper probe)."""
+        if self._mode is Mode.SIT:
+            if not (left.tf < left._b - left._h or right.tf < right._b - right._h):
+                self._upright_sit = _INF
+                return None
+            if self._upright_sit == _INF:
+                self._upright_sit = t_s
+            if t_s - self._upright_sit < self._quiet_hold:
+                return None
+            x = 0.5 * (left.tf + right.tf)
+            return self._fire(t_s, Mode.WALK, "both", "posture", x, self._boundary - self._sit_h,
+                              f"a thigh upright in sit (thighs {left.tf:.0f}/{right.tf:.0f} deg)")
+        ws, wt = self._w_seat, self._w_stand
+        if t_s - max(self._seat_since, self._t_last) < self._quiet_hold or left.dead or right.dead \
+                or not (load < 1.5 * ws or load < _SEATED_LOAD_FRAC * wt):
+            return None
+        x = 0.5 * (left.tf + right.tf)
+        return self._fire(t_s, Mode.SIT, "both", "posture", x, self._seated_above,
+                          f"seated posture held in walk (thighs {left.tf:.0f}/{right.tf:.0f} deg)")
 
     def _seat_off(self, t_s: float, ll: float, lr: float) -> Transition | None:
         """Seated (this sitting's angles learnt): the feet take the body's weight off the seat.  Against the
         standing load once the wearer has stood (``_SEAT_OFF_FRAC`` of it), else against the seated load
         (``_SEAT_OFF_RATIO`` times it); only when the seat took weight (``_SEATED_LOAD_FRAC``), so feet that read
         the same seated as standing leave the stand-up to the thigh's rise.  Each foot takes
-        ``_SEAT_OFF_EACH`` of it at least: an insole stuck high under a seated wearer is not a stand-up."""
+        ``_SEAT_OFF_OWN`` times its own seated load at least (and ``contact_on_n``): an insole stuck high under a
+        seated wearer is not a stand-up, and a wearer who rises mostly on one leg (70-80 % of the weight on it:
+        a hemiparetic wearer) still takes weight onto the other."""
         ws, wt = self._w_seat, self._w_stand
         load = ll + lr
         if wt == wt:
@@ -1135,8 +1196,9 @@ class Detector:
             cut, ref, why = _SEAT_OFF_RATIO, ws, "seat-off (the feet carry 3.5x the seated load; no standing seen yet)"
         else:
             return None
-        each = _SEAT_OFF_EACH * cut * ref
-        if load >= cut * ref and ll >= each and lr >= each and load >= _SEAT_OFF_MIN_ON * self._left._on:
+        left, right = self._left, self._right
+        if load >= cut * ref and ll >= _SEAT_OFF_OWN * left.seat_load and lr >= _SEAT_OFF_OWN * right.seat_load \
+                and ll >= left._on and lr >= right._on and load >= _SEAT_OFF_MIN_ON * left._on:
             return self._fire(t_s, Mode.WALK, "both", "foot_load", load / ref, cut, why)
         return None
 
@@ -1333,15 +1395,15 @@ class Detector:
         other = self._right if leg is self._left else self._left
         if leg.t_anchor <= leg.t_flag:
             return "zero" if leg.anchor < leg._off else "stuck"
+        if not leg.dead and leg.tf > leg._b + leg._h and other.tf > other._b + other._h:
+            leg.thmin = leg.raw  # not named while seated, and the sitting is no swing: the flexion that must move
+            leg.thmax = 0.0  # a live insole counts again from here (a crossed leg's foot is off the floor, its
+            return ""  # thigh 20 deg up: it named that insole zero, and the uncrossing passed for a stand-up)
         if leg.anchor < leg._on:
             win = self._fault_win
         else:  # loaded: not named while both thighs move together the same way (a sit-down or a stand-up, feet
             # loaded: a contact switch reads them constant); once named it stays dead until its load moves
             if not leg.dead:
-                if leg.tf > leg._b + leg._h and other.tf > other._b + other._h:
-                    leg.thmin = leg.raw  # nor while seated, and the sitting is no swing: the flexion that must
-                    leg.thmax = 0.0  # move a live insole counts again from here
-                    return ""
                 d = leg.tf - other.tf
                 if -_STANDING_SPLIT_DEG <= d <= _STANDING_SPLIT_DEG and leg.v * other.v > 0.0:
                     return ""
@@ -1426,6 +1488,7 @@ class Detector:
         self._quiet_since = _INF
         self._upright_since = _INF
         self._seat_since = _INF
+        self._upright_sit = _INF
         self._left.restart(t_s, thl, ll)
         self._right.restart(t_s, thr, lr)
 

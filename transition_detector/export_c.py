@@ -492,6 +492,7 @@ typedef struct {
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
     int stance_moved; /* this stance's load moved between two loaded readings */
     double lmax; /* the largest load read since the restart */
+    double seat_load; /* this foot's load seated still (learnt each sitting), N */
 } td_leg;
 
 typedef struct {
@@ -507,6 +508,7 @@ typedef struct {
     int held, moving_in; /* repeated for TD_FROZEN_S after a thigh moved into them: held by a bridge */
     double t_in; /* the last sample's stamp */
     double w_stand, w_seat; /* both feet's load standing quietly / seated still (learnt), N */
+    double upright_sit; /* a thigh upright since, in sit */
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
     int n_strides;
@@ -571,7 +573,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SPIKE_ACC_DPS2 1.0e4
 #define TD_SEAT_OFF_FRAC 0.85
 #define TD_SEAT_OFF_RATIO 3.5
-#define TD_SEAT_OFF_EACH 0.3
+#define TD_SEAT_OFF_OWN 1.5 /* detector._SEAT_OFF_OWN */
+#define TD_RISE_LOAD_RATIO 1.2 /* detector._RISE_LOAD_RATIO */
 #define TD_SEAT_OFF_MIN_ON 5.0
 #define TD_SEATED_LOAD_FRAC 0.6
 #define TD_SEAT_BAND_LO 0.75
@@ -800,6 +803,7 @@ static int td_fire(td_state *s, double t, int target, int leg, int feature, doub
     if (target == s->stop_from && 0.0 <= t - s->stop_t && t - s->stop_t <= TD_STEP_TO_S)
         s->step_to = 1; /* back on the stairs right after standing upright on them: a step-to wearer */
     s->stair_own = target == TD_STAIR_ASCENT || target == TD_STAIR_DESCENT;
+    s->upright_sit = INFINITY;
     s->level_seen = 0;
     out->source = s->mode;
     out->target = target;
@@ -950,7 +954,7 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
     return 0;
 }
 
-static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
+static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, const td_leg *o, double load) {
     int cross = ev & TD_CROSS, rise = ev & TD_RISE;
     double d, a, b;
     int dead = g->dead || o->dead, follows;
@@ -971,8 +975,13 @@ static int td_gate_cross(double t, int ev, const td_leg *g, const td_leg *o) {
         if (t - (b > a ? b : a) >= P_SIT_DS) /* Python max(a, b) */
             return ev | TD_CROSS;
     }
-    if (rise && (g->contact || o->contact || g->dead || o->dead))
-        return ev | TD_CROSS;
+    if (rise && (g->contact || o->contact || g->dead || o->dead)) {
+        /* where the seat took weight (insoles live), the feet carry TD_RISE_LOAD_RATIO x the seated load */
+        double ws = s->w_seat, wt = s->w_stand;
+        if (g->dead || o->dead || !(ws < TD_SEATED_LOAD_FRAC * wt || (ws == ws && wt != wt))
+            || load >= TD_RISE_LOAD_RATIO * ws)
+            return ev | TD_CROSS;
+    }
     return ev;
 }
 
@@ -1018,10 +1027,10 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
     return t - s->upright_since >= TD_STAIR_STOP_S && !s->step_to;
 }
 
-static void td_learn_seat(td_state *s, double t, double dt, double load) {
+static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V, k, w;
-    int alive;
+    double q = P_QUIET_V, k, w, load = ll + lr;
+    int alive, lc, rc;
     if (-q < L->v && L->v < q && -q < R->v && R->v < q) {
         if (s->seat_since == INFINITY) {
             s->seat_since = t;
@@ -1031,13 +1040,22 @@ static void td_learn_seat(td_state *s, double t, double dt, double load) {
                 L->seat = L->tf;
                 R->seat = R->tf;
                 s->w_seat = alive ? load : NAN;
+                L->seat_load = alive ? ll : NAN;
+                R->seat_load = alive ? lr : NAN;
             } else {
                 k = dt / (P_SEAT_TAU + dt);
-                L->seat += k * (L->tf - L->seat);
-                R->seat += k * (R->tf - R->seat);
+                lc = L->contact || L->dead; /* a thigh whose foot is off the floor, the other's down: not on the seat */
+                rc = R->contact || R->dead;
+                if (lc || !rc)
+                    L->seat += k * (L->tf - L->seat);
+                if (rc || !lc)
+                    R->seat += k * (R->tf - R->seat);
                 w = s->w_seat;
-                if (alive && (w != w || (TD_SEAT_BAND_LO * w <= load && load <= TD_SEAT_BAND_HI * w)))
+                if (alive && (w != w || (TD_SEAT_BAND_LO * w <= load && load <= TD_SEAT_BAND_HI * w))) {
                     s->w_seat = w != w ? load : w + k * (load - w);
+                    L->seat_load = L->seat_load != L->seat_load ? ll : L->seat_load + k * (ll - L->seat_load);
+                    R->seat_load = R->seat_load != R->seat_load ? lr : R->seat_load + k * (lr - R->seat_load);
+                }
             }
         }
     } else {
@@ -1047,7 +1065,7 @@ static void td_learn_seat(td_state *s, double t, double dt, double load) {
 
 /* seated: the feet take the body's weight off the seat, each its share (detector.py _seat_off) */
 static int td_seat_off(td_state *s, double t, double ll, double lr, td_transition *out) {
-    double ws = s->w_seat, wt = s->w_stand, cut, ref, each;
+    double ws = s->w_seat, wt = s->w_stand, cut, ref;
     if (wt == wt) {
         if (!(ws < TD_SEATED_LOAD_FRAC * wt))
             return 0;
@@ -1059,10 +1077,33 @@ static int td_seat_off(td_state *s, double t, double ll, double lr, td_transitio
     } else {
         return 0;
     }
-    each = TD_SEAT_OFF_EACH * cut * ref;
-    if (ll + lr >= cut * ref && ll >= each && lr >= each && ll + lr >= TD_SEAT_OFF_MIN_ON * P_ON)
+    /* each foot TD_SEAT_OFF_OWN x its own seated load and in contact */
+    if (ll + lr >= cut * ref && ll >= TD_SEAT_OFF_OWN * s->left.seat_load && lr >= TD_SEAT_OFF_OWN * s->right.seat_load
+        && ll >= P_ON && lr >= P_ON && ll + lr >= TD_SEAT_OFF_MIN_ON * P_ON)
         return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_FOOT_LOAD, (ll + lr) / ref, cut, out);
     return 0;
+}
+
+/* _Detector._posture_held: in sit, a thigh upright for P_QUIET_HOLD is walk; in walk, both seated and still
+ * since the last transition, the feet under 1.5 x the seated load (or TD_SEATED_LOAD_FRAC of the standing), is sit */
+static int td_posture_held(td_state *s, double t, double load, td_transition *out) {
+    td_leg *L = &s->left, *R = &s->right;
+    double ws = s->w_seat, wt = s->w_stand, since;
+    if (s->mode == TD_SIT) {
+        if (!(L->tf < L->b - L->h || R->tf < R->b - R->h)) {
+            s->upright_sit = INFINITY;
+            return 0;
+        }
+        if (s->upright_sit == INFINITY)
+            s->upright_sit = t;
+        if (t - s->upright_sit < P_QUIET_HOLD)
+            return 0;
+        return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_BOUNDARY - P_SIT_H, out);
+    }
+    since = s->seat_since > s->t_last ? s->seat_since : s->t_last; /* Python max(seat_since, t_last) */
+    if (t - since < P_QUIET_HOLD || L->dead || R->dead || !(load < 1.5 * ws || load < TD_SEATED_LOAD_FRAC * wt))
+        return 0;
+    return td_fire(s, t, TD_SIT, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_SEATED_ABOVE, out);
 }
 
 static int td_from_posture(td_state *s, double t, td_transition *out) {
@@ -1147,15 +1188,15 @@ static int td_insole_fault(const td_state *s, td_leg *g, const td_leg *o) {
     double win, d;
     if (g->t_anchor <= g->t_flag)
         return 1;
+    if (!g->dead && g->tf > g->b + g->h && o->tf > o->b + o->h) {
+        g->thmin = g->raw; /* not while seated: the sitting is no swing, the flexion counts again from here */
+        g->thmax = 0.0;
+        return 0;
+    }
     if (g->anchor < P_ON) {
         win = P_FAULT_WIN;
-    } else { /* loaded: not while both thighs sit or move together the same way; once named, dead until it moves */
+    } else { /* loaded: not while both thighs move together the same way; once named, dead until it moves */
         if (!g->dead) {
-            if (g->tf > g->b + g->h && o->tf > o->b + o->h) {
-                g->thmin = g->raw; /* the sitting is no swing: the flexion counts again from here */
-                g->thmax = 0.0;
-                return 0;
-            }
             d = g->tf - o->tf;
             if (-TD_STANDING_SPLIT_DEG <= d && d <= TD_STANDING_SPLIT_DEG && g->v * o->v > 0.0)
                 return 0;
@@ -1181,6 +1222,7 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     s->quiet_since = INFINITY;
     s->upright_since = INFINITY;
     s->seat_since = INFINITY;
+    s->upright_sit = INFINITY;
     leg_restart(&s->left, t, thl, ll);
     leg_restart(&s->right, t, thr, lr);
 }
@@ -1275,11 +1317,13 @@ void td_reset(td_state *s) {
     s->stair_own = 0;
     s->level_seen = 0;
     s->seat_since = INFINITY;
+    s->upright_sit = INFINITY;
     s->t_last = -INFINITY;
     s->pend_leg = -1;
     s->left.ref = s->right.ref = P_REF0;
     s->ref_new = 1;
     s->left.seat = s->right.seat = NAN;
+    s->left.seat_load = s->right.seat_load = NAN;
     s->w_stand = NAN;
     s->w_seat = NAN;
     s->left.b = s->right.b = P_BOUNDARY;
@@ -1311,6 +1355,7 @@ void td_init_mode(td_state *s, int initial_mode) {
         g = i ? &s->right : &s->left;
         g->ref = P_REF0;
         g->seat = NAN;
+        g->seat_load = NAN;
         g->b = P_BOUNDARY;
         g->h = P_SIT_H;
         leg_restart(g, 0.0, 0.0, 0.0);
@@ -1482,7 +1527,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         s->upright_since = INFINITY;
     }
     if (L->tf > L->b + L->h && R->tf > R->b + R->h) /* seated (the wearer's adapted boundary) */
-        td_learn_seat(s, t, dt, ll + lr);
+        td_learn_seat(s, t, dt, ll, lr);
     else
         s->seat_since = INFINITY;
     if (s->stale) {
@@ -1496,6 +1541,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     }
     if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
         return 1;
+    if ((s->mode == TD_SIT || (s->mode == TD_WALK && s->seat_since != INFINITY)) && td_posture_held(s, t, ll + lr, out))
+        return 1;
     if (s->mode == TD_STAIR_ASCENT && (td_level_stance(s, t, L, R, TD_LEFT, out)
                                        || td_level_stance(s, t, R, L, TD_RIGHT, out)))
         return 1;
@@ -1504,8 +1551,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (!(evl || evr))
         return 0;
     if ((evl | evr) & (TD_CROSS | TD_RISE)) {
-        evl = td_gate_cross(t, evl, L, R);
-        evr = td_gate_cross(t, evr, R, L);
+        evl = td_gate_cross(s, t, evl, L, R, ll + lr);
+        evr = td_gate_cross(s, t, evr, R, L, ll + lr);
     }
     if ((evl | evr) & (TD_HS | TD_TO)) {
         int named = td_airborne_other(s, t, evl, L, R); /* left first, as detector.py */
@@ -1553,6 +1600,7 @@ void td_set_mode(td_state *s, int mode) {
         s->pend_leg = -1;
         s->started = 1;
         s->quiet_since = s->upright_since = INFINITY; /* a standing under way does not undo it at once */
+        s->upright_sit = s->seat_since = INFINITY; /* (nor a posture held: it counts from now) */
         s->stop_t = -INFINITY;
         s->stair_own = 0; /* a stair mode given, not detected */
         s->level_seen = 0;
