@@ -625,6 +625,43 @@ def test_a_posture_held_corrects_a_mode_given_wrong():
     assert got[:1] == [("sit_to_walk", "posture", got[0][2])] and 0.5 <= got[0][2] <= 0.6, got
 
 
+def test_an_insole_that_reads_zero_from_the_start_still_lets_the_first_standing_teach_the_standing_angles():
+    """The zero insole is named only at the first steps; standing on the other foot's reading, both thighs still
+    and upright, the standing angles are learnt as with both insoles (before: the 5 deg default stayed, and ICF-1
+    and the trailing thigh read the wearer's stairs 6-8 deg off)."""
+    from transition_detector import faults
+
+    rec = simulate("stand:3,walk:8,stand:2", Subject(name="z", rate_hz=200.0, stand_angle_deg=-2.0), seed=2)
+    bad = faults.zero_insole(rec, "right", float(rec.t_s[0]), float(rec.t_s[-1]))
+    learnt = []
+    for r in (rec, bad):
+        det = Detector.from_yaml()
+        for row in r.rows():
+            if row[0] > 2.9:
+                break
+            det.update(*row)
+        learnt.append(det.standing_angles())
+    assert learnt[0] != (5.0, 5.0) and np.allclose(learnt[1], learnt[0], atol=0.3), learnt
+
+
+def test_one_missing_sample_is_a_dropout():
+    """A sample lost doubles the interval: named (at 3 x the usual interval a 5-10 ms gap at 100-200 Hz went
+    unnamed), and nothing else changes."""
+    rec = simulate("stand:2,walk:4", Subject(name="g", rate_hz=200.0), seed=1)
+    rows = list(rec.rows())
+    for gap in (1, 2):
+        det = Detector.from_yaml()
+        for i, row in enumerate(rows):
+            if 600 <= i < 600 + gap:
+                continue
+            det.update(*row)
+        assert det.fault_counts["dropout"] == 1, gap
+    det = Detector.from_yaml()
+    for row in rows:
+        det.update(*row)
+    assert det.fault_counts["dropout"] == 0
+
+
 def test_an_insole_stuck_high_under_a_seated_wearer_is_no_stand_up():
     """Seat-off needs each foot to take its share: one insole stuck at the body weight (or 2000 N) while the
     wearer sits made both loads' sum pass the standing load at once, a false S->W 2 s before the stand-up."""

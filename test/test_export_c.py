@@ -540,3 +540,10 @@ def test_a_posture_held_after_a_mode_given_wrong_is_the_same(lib, given):
             c.append((i, tc[0], tc[1], {v: k for k, v in FEATURE_IDS.items()}[tc[4]], _bits(tc[5]), _bits(tc[6])))
     assert c == py
     assert any(i > at and f == "posture" for i, _, _, f, _, _ in py), py
+
+
+def test_a_zero_insole_from_the_start_and_a_missing_sample_are_the_same(lib):
+    rec = list(sources.synthetic_population(2, seed=1000))[1]
+    bad = faults.zero_insole(rec, "left", float(rec.t_s[0]), float(rec.t_s[-1]))
+    rows = [r for i, r in enumerate(_rows(bad)) if i % 997 != 500]  # and a sample lost every ~5 s
+    _assert_same(rows, Detector.from_yaml(), CDetector(lib), "zero from the start, samples lost")

@@ -125,6 +125,9 @@ _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
 _SPIKE_PERSIST_S = 0.05
+# a sample this many times the usual interval after the last is a dropout: one missing sample doubles it (at 3x, a
+# 10 ms gap at 100-200 Hz went unnamed: helper probe; jittered clocks, +-30 %, stay under 1.3x)
+_DROPOUT_RATIO = 1.5
 _FROZEN_S = 0.1  # all four channels repeating exactly this long after they moved: readings held, not a standing
 _HELD_LOAD_N = 5.0  # a load that changed by this much in one sample was not standing still (an insole's count: ~1 N)
 # within a spike, a sample ends it when each thigh is back where it was heading (last accepted angle + velocity x
@@ -539,6 +542,7 @@ class Detector:
         self._level_seen = False  # a clear level heel strike (the other thigh behind) since the last transition
         self._seat_since = _INF
         self._upright_sit = _INF  # a thigh upright since, in sit
+        self._one_since = _INF  # still and upright on one loaded foot since
         self._t_last = -math.inf
         # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
         self._pend = None
@@ -799,7 +803,7 @@ class Detector:
         typ = self._dt_typ
         if after_spike:
             pass  # the samples between were a spike, not missing: neither a dropout nor the sample period
-        elif dt > 3.0 * typ:  # a late sample: a dropout
+        elif dt > _DROPOUT_RATIO * typ:  # a late sample: a dropout
             if typ > 0.0:
                 self._fault("dropout", t_s)
             else:
@@ -822,6 +826,7 @@ class Detector:
         lc = left.contact or left.dead  # a dead insole is read as "may be loaded" (gates use the other foot)
         rc = right.contact or right.dead
         if lc and rc:
+            self._one_since = _INF
             if self._quiet(t_s, dt, left, right, ll + lr) and self._mode in _STAIRS and self._ends_stairs \
                     and not self._stale and not self._held:
                 tr = self._standing_walk(t_s)
@@ -830,6 +835,10 @@ class Detector:
         else:
             self._quiet_since = _INF
             self._upright_since = _INF
+            if lc or rc:
+                self._quiet_one(t_s, dt, left, right)
+            else:
+                self._one_since = _INF
         if left.tf > left._b + left._h and right.tf > right._b + right._h:  # seated (the wearer's adapted boundary)
             self._learn_seat(t_s, dt, left, right, ll, lr)
         else:
@@ -1101,14 +1110,7 @@ class Detector:
             if self._quiet_since == _INF:
                 self._quiet_since = t_s
             elif t_s - self._quiet_since >= self._quiet_hold:
-                if self._learn_ref:
-                    if self._ref_new and -_STANDING_SPLIT_DEG <= left.tf - right.tf <= _STANDING_SPLIT_DEG:
-                        left.ref = left.tf  # the wearer's first quiet standing: their angles, not the default
-                        right.ref = right.tf
-                        self._ref_new = False
-                    k = dt / (self._ref_tau + dt)
-                    left.ref += k * (left.tf - left.ref)
-                    right.ref += k * (right.tf - right.ref)
+                self._learn_standing(dt, left, right)
                 if not (left.dead or right.dead):
                     w = self._w_stand
                     self._w_stand = load if w != w else w + dt / (self._ref_tau + dt) * (load - w)
@@ -1116,6 +1118,32 @@ class Detector:
         else:
             self._quiet_since = _INF
         return t_s - self._upright_since >= _STAIR_STOP_S and not self._step_to
+
+    def _learn_standing(self, dt: float, left: _Leg, right: _Leg) -> None:
+        """Standing quietly: each thigh's standing angle (the ICF-1 reference), set at the first quiet standing
+        with the thighs together, then followed with ``standing_tau_s``."""
+        if self._learn_ref:
+            if self._ref_new and -_STANDING_SPLIT_DEG <= left.tf - right.tf <= _STANDING_SPLIT_DEG:
+                left.ref = left.tf  # the wearer's first quiet standing: their angles, not the default
+                right.ref = right.tf
+                self._ref_new = False
+            k = dt / (self._ref_tau + dt)
+            left.ref += k * (left.tf - left.ref)
+            right.ref += k * (right.tf - right.ref)
+
+    def _quiet_one(self, t_s: float, dt: float, left: _Leg, right: _Leg) -> None:
+        """One foot reads loaded, the other not, both thighs upright and still for ``standing_hold_s``: the
+        standing angles are still learnt (not the standing load, nor a stop).  An insole that reads zero from the
+        start is named only at the first steps: the first standing was lost, the reference stayed at the default,
+        and the independent stairs read ICF-1 and the trailing thigh 6-8 deg off (helper probe: indep_s13 a false
+        SA->W / W->SA pair, 23 of 140 transitions lost or late)."""
+        if not (left.tf < left._b - left._h and right.tf < right._b - right._h and self._mode is not Mode.SIT
+                and -self._quiet_v < left.v < self._quiet_v and -self._quiet_v < right.v < self._quiet_v):
+            self._one_since = _INF
+        elif self._one_since == _INF:
+            self._one_since = t_s
+        elif t_s - self._one_since >= self._quiet_hold:
+            self._learn_standing(dt, left, right)
 
     def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, ll: float, lr: float) -> None:
         """Seated posture (both thighs past the boundary, both still): learn each thigh's seated angle, the
@@ -1155,8 +1183,9 @@ class Detector:
         """The posture, held ``standing_hold_s``, corrects a missed stand-up or sit-down, as it decides at start:
         in sit, a thigh below the sit boundary (near vertical: nobody sits so, and walking always has a stance thigh
         there) is walk; in walk, both thighs seated
-        and still since the last transition, the feet carrying less than 1.5 times the seated load (or, before any
-        sitting, ``_SEATED_LOAD_FRAC`` of the standing load; a squat carries it all), insoles live, is sit.  A
+        and still since the last transition, a foot on the floor but the feet carrying less than 1.5 times the
+        seated load (or, before any sitting, ``_SEATED_LOAD_FRAC`` of the standing load; a squat carries it all),
+        insoles live, is sit (both insoles reading zero unnamed: no sitting is read from them).  A
         failed first attempt that the thigh's rise took for a stand-up, and a wearer whose second thigh rose too
         late for the stand-up gate, had left the mode wrong until the next movement (helper probe)."""
         if self._mode is Mode.SIT:
@@ -1172,7 +1201,7 @@ class Detector:
                               f"a thigh upright in sit (thighs {left.tf:.0f}/{right.tf:.0f} deg)")
         ws, wt = self._w_seat, self._w_stand
         if t_s - max(self._seat_since, self._t_last) < self._quiet_hold or left.dead or right.dead \
-                or not (load < 1.5 * ws or load < _SEATED_LOAD_FRAC * wt):
+                or not (left.contact or right.contact) or not (load < 1.5 * ws or load < _SEATED_LOAD_FRAC * wt):
             return None
         x = 0.5 * (left.tf + right.tf)
         return self._fire(t_s, Mode.SIT, "both", "posture", x, self._seated_above,
@@ -1489,6 +1518,7 @@ class Detector:
         self._upright_since = _INF
         self._seat_since = _INF
         self._upright_sit = _INF
+        self._one_since = _INF
         self._left.restart(t_s, thl, ll)
         self._right.restart(t_s, thr, lr)
 

@@ -509,6 +509,7 @@ typedef struct {
     double t_in; /* the last sample's stamp */
     double w_stand, w_seat; /* both feet's load standing quietly / seated still (learnt), N */
     double upright_sit; /* a thigh upright since, in sit */
+    double one_since; /* still and upright on one loaded foot since */
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
     int n_strides;
@@ -584,6 +585,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
+#define TD_DROPOUT_RATIO 1.5 /* detector._DROPOUT_RATIO */
 #define TD_SIT_SPEED_RATIO 4.0 /* detector._SIT_SPEED_RATIO */
 #define TD_SIT_SPEED_SLACK_DPS 60.0 /* detector._SIT_SPEED_SLACK_DPS */
 #define TD_STANCE_MIN_MARGIN_DEG 4.0 /* detector._STANCE_MIN_MARGIN_DEG */
@@ -985,9 +987,38 @@ static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, c
     return ev;
 }
 
+/* _Detector._learn_standing: the standing angles, set at the first quiet standing, then followed */
+static void td_learn_standing(td_state *s, double dt) {
+    td_leg *L = &s->left, *R = &s->right;
+    double k;
+    if (P_LEARN_REF) {
+        if (s->ref_new && -TD_STANDING_SPLIT_DEG <= L->tf - R->tf && L->tf - R->tf <= TD_STANDING_SPLIT_DEG) {
+            L->ref = L->tf; /* the wearer's first quiet standing: their angles, not the default */
+            R->ref = R->tf;
+            s->ref_new = 0;
+        }
+        k = dt / (P_REF_TAU + dt);
+        L->ref += k * (L->tf - L->ref);
+        R->ref += k * (R->tf - R->ref);
+    }
+}
+
+/* _Detector._quiet_one: one foot loaded, both thighs upright and still for P_QUIET_HOLD: learn the standing angles */
+static void td_quiet_one(td_state *s, double t, double dt) {
+    td_leg *L = &s->left, *R = &s->right;
+    double q = P_QUIET_V;
+    if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT && -q < L->v && L->v < q && -q < R->v
+          && R->v < q))
+        s->one_since = INFINITY;
+    else if (s->one_since == INFINITY)
+        s->one_since = t;
+    else if (t - s->one_since >= P_QUIET_HOLD)
+        td_learn_standing(s, dt);
+}
+
 static int td_quiet(td_state *s, double t, double dt, double load) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V, qs = TD_STAIR_STOP_V_RATIO * P_QUIET_V, band = TD_STAIR_STOP_BAND_DEG * s->scale, k, w;
+    double q = P_QUIET_V, qs = TD_STAIR_STOP_V_RATIO * P_QUIET_V, band = TD_STAIR_STOP_BAND_DEG * s->scale, w;
     if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT)) {
         s->quiet_since = INFINITY;
         s->upright_since = INFINITY;
@@ -1005,16 +1036,7 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
         if (s->quiet_since == INFINITY) {
             s->quiet_since = t;
         } else if (t - s->quiet_since >= P_QUIET_HOLD) {
-            if (P_LEARN_REF) {
-                if (s->ref_new && -TD_STANDING_SPLIT_DEG <= L->tf - R->tf && L->tf - R->tf <= TD_STANDING_SPLIT_DEG) {
-                    L->ref = L->tf; /* the wearer's first quiet standing: their angles, not the default */
-                    R->ref = R->tf;
-                    s->ref_new = 0;
-                }
-                k = dt / (P_REF_TAU + dt);
-                L->ref += k * (L->tf - L->ref);
-                R->ref += k * (R->tf - R->ref);
-            }
+            td_learn_standing(s, dt);
             if (!(L->dead || R->dead)) {
                 w = s->w_stand;
                 s->w_stand = w != w ? load : w + dt / (P_REF_TAU + dt) * (load - w);
@@ -1101,7 +1123,8 @@ static int td_posture_held(td_state *s, double t, double load, td_transition *ou
         return td_fire(s, t, TD_WALK, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_BOUNDARY - P_SIT_H, out);
     }
     since = s->seat_since > s->t_last ? s->seat_since : s->t_last; /* Python max(seat_since, t_last) */
-    if (t - since < P_QUIET_HOLD || L->dead || R->dead || !(load < 1.5 * ws || load < TD_SEATED_LOAD_FRAC * wt))
+    if (t - since < P_QUIET_HOLD || L->dead || R->dead || !(L->contact || R->contact)
+        || !(load < 1.5 * ws || load < TD_SEATED_LOAD_FRAC * wt))
         return 0;
     return td_fire(s, t, TD_SIT, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_SEATED_ABOVE, out);
 }
@@ -1223,6 +1246,7 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     s->upright_since = INFINITY;
     s->seat_since = INFINITY;
     s->upright_sit = INFINITY;
+    s->one_since = INFINITY;
     leg_restart(&s->left, t, thl, ll);
     leg_restart(&s->right, t, thr, lr);
 }
@@ -1318,6 +1342,7 @@ void td_reset(td_state *s) {
     s->level_seen = 0;
     s->seat_since = INFINITY;
     s->upright_sit = INFINITY;
+    s->one_since = INFINITY;
     s->t_last = -INFINITY;
     s->pend_leg = -1;
     s->left.ref = s->right.ref = P_REF0;
@@ -1468,7 +1493,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     typ = s->dt_typ;
     if (ended) {
         /* the samples between were a spike, not missing: neither a dropout nor the sample period */
-    } else if (dt > 3.0 * typ) {
+    } else if (dt > TD_DROPOUT_RATIO * typ) {
         if (typ > 0.0)
             td_fault(s, TD_FAULT_DROPOUT, t);
         else
@@ -1501,6 +1526,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     lc = L->contact || L->dead;
     rc = R->contact || R->dead;
     if (lc && rc) {
+        s->one_since = INFINITY;
         if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
             !s->stale && !s->held) {
             double hold = P_QUIET_HOLD > TD_STEP_TO_HOLD_S ? P_QUIET_HOLD : TD_STEP_TO_HOLD_S, x, cut;
@@ -1525,6 +1551,10 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     } else {
         s->quiet_since = INFINITY;
         s->upright_since = INFINITY;
+        if (lc || rc)
+            td_quiet_one(s, t, dt);
+        else
+            s->one_since = INFINITY;
     }
     if (L->tf > L->b + L->h && R->tf > R->b + R->h) /* seated (the wearer's adapted boundary) */
         td_learn_seat(s, t, dt, ll, lr);
