@@ -102,6 +102,9 @@ _SEATED_LOAD_FRAC = 0.6
 # seat took weight, both insoles live): a pelvis-frame encoder reads leaning back 12 deg as the thighs leaving the seat
 # with the feet unloaded (105 against 100 N seated); a failed attempt's feet carry 2.4x (helper probe)
 _RISE_LOAD_RATIO = 1.2
+# in walk, both thighs seated and still, the feet under this many times the seated load: sitting (a squat, feet
+# carrying the body, is not)
+_SIT_LOAD_RATIO = 1.5
 # on stairs, both feet loaded and both thighs still within _STAIR_STOP_BAND_DEG of their standing angles for
 # _STAIR_STOP_S is standing on the level (a bottom or top stop): on a flight the feet stand on different steps, one
 # thigh flexed, and double support lasts 0.1-0.2 s (measured: such a posture holds at most 52 ms inside a stair label,
@@ -1054,9 +1057,9 @@ class Detector:
         """Keep a sit crossing only if it can be a sit-down or stand-up: both
         thighs together and moving the same way, not faster than a sit, feet loaded (both, for
         ``sit_min_double_support_s``, at the boundary; one, standing up from
-        the seated angle, the feet then carrying ``_RISE_LOAD_RATIO`` times the seated ``load`` where the seat took
-        weight: standing up moves weight onto the feet, leaning back or uncrossing the legs does not).  A rise
-        becomes a CROSS event."""
+        the seated angle, the feet (``load``, N) then carrying ``_RISE_LOAD_RATIO`` times the learnt seated load
+        where the seat took weight and both insoles live: standing up moves weight onto the feet, leaning back or
+        uncrossing the legs does not).  A rise becomes a CROSS event."""
         cross = ev & _CROSS
         rise = ev & _RISE
         ev &= ~(_CROSS | _RISE)
@@ -1149,7 +1152,8 @@ class Detector:
         """Seated posture (both thighs past the boundary, both still): learn each thigh's seated angle, the
         reference of the stand-up event, and the feet's loads, each and together.  A thigh whose foot is off the
         floor while the other's is down is not resting on the seat (legs crossed: that thigh 20 deg higher), so its
-        seated angle keeps its last value (a crossed thigh's drifted seat made uncrossing a stand-up)."""
+        seated angle keeps its last value, except at the sitting's first estimate (a crossed thigh's drifted seat
+        made uncrossing a stand-up)."""
         q = self._quiet_v
         if -q < left.v < q and -q < right.v < q:
             if self._seat_since == _INF:
@@ -1183,9 +1187,9 @@ class Detector:
         """The posture, held ``standing_hold_s``, corrects a missed stand-up or sit-down, as it decides at start:
         in sit, a thigh below the sit boundary (near vertical: nobody sits so, and walking always has a stance thigh
         there) is walk; in walk, both thighs seated
-        and still since the last transition, a foot on the floor but the feet carrying less than 1.5 times the
-        seated load (or, before any sitting, ``_SEATED_LOAD_FRAC`` of the standing load; a squat carries it all),
-        insoles live, is sit (both insoles reading zero unnamed: no sitting is read from them).  A
+        and still since the last transition, a foot on the floor but the feet carrying less than
+        ``_SIT_LOAD_RATIO`` times the seated load or less than ``_SEATED_LOAD_FRAC`` of the standing load (a squat
+        carries it all), insoles live, is sit (both insoles reading zero unnamed: no sitting is read from them).  A
         failed first attempt that the thigh's rise took for a stand-up, and a wearer whose second thigh rose too
         late for the stand-up gate, had left the mode wrong until the next movement (helper probe)."""
         if self._mode is Mode.SIT:
@@ -1201,7 +1205,8 @@ class Detector:
                               f"a thigh upright in sit (thighs {left.tf:.0f}/{right.tf:.0f} deg)")
         ws, wt = self._w_seat, self._w_stand
         if t_s - max(self._seat_since, self._t_last) < self._quiet_hold or left.dead or right.dead \
-                or not (left.contact or right.contact) or not (load < 1.5 * ws or load < _SEATED_LOAD_FRAC * wt):
+                or not (left.contact or right.contact) or not (load < _SIT_LOAD_RATIO * ws
+                                                               or load < _SEATED_LOAD_FRAC * wt):
             return None
         x = 0.5 * (left.tf + right.tf)
         return self._fire(t_s, Mode.SIT, "both", "posture", x, self._seated_above,
@@ -1213,7 +1218,7 @@ class Detector:
         (``_SEAT_OFF_RATIO`` times it); only when the seat took weight (``_SEATED_LOAD_FRAC``), so feet that read
         the same seated as standing leave the stand-up to the thigh's rise.  Each foot takes
         ``_SEAT_OFF_OWN`` times its own seated load at least (and ``contact_on_n``): an insole stuck high under a
-        seated wearer is not a stand-up, and a wearer who rises mostly on one leg (70-80 % of the weight on it:
+        seated wearer is not a stand-up, and a wearer who rises mostly on one leg (75-80 % of the weight on it:
         a hemiparetic wearer) still takes weight onto the other."""
         ws, wt = self._w_seat, self._w_stand
         load = ll + lr
@@ -1416,11 +1421,12 @@ class Detector:
 
     # -- faults and bad samples -------------------------------------------------------
     def _insole_fault(self, leg: _Leg) -> str:
-        """'stuck' / 'zero' when this insole's load has not moved since a heel strike of the other foot
+        """'stuck' / 'zero' when this insole's load has not moved since a heel strike or toe-off of the other foot
         showed it dead (:meth:`_airborne_other`), or for ``fault_window_s`` (``_LOADED_FAULT_S`` at a loaded value)
         while its thigh swung (flexed by ``fault_thigh_range_deg`` from its lowest angle) and the other insole's
-        load moved (or that insole is dead itself: a second insole failing is named too); a loaded one not while
-        both thighs move together or sit (feet that read a constant load through a sit-down are not stuck)."""
+        load moved (or that insole is dead itself: a second insole failing is named too).  No live insole is named
+        while both thighs are seated, and a loaded one not while both thighs move together (feet that read a
+        constant load through a sit-down are not stuck)."""
         other = self._right if leg is self._left else self._left
         if leg.t_anchor <= leg.t_flag:
             return "zero" if leg.anchor < leg._off else "stuck"

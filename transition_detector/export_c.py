@@ -576,6 +576,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SEAT_OFF_RATIO 3.5
 #define TD_SEAT_OFF_OWN 1.5 /* detector._SEAT_OFF_OWN */
 #define TD_RISE_LOAD_RATIO 1.2 /* detector._RISE_LOAD_RATIO */
+#define TD_SIT_LOAD_RATIO 1.5 /* detector._SIT_LOAD_RATIO */
 #define TD_SEAT_OFF_MIN_ON 5.0
 #define TD_SEATED_LOAD_FRAC 0.6
 #define TD_SEAT_BAND_LO 0.75
@@ -1107,7 +1108,8 @@ static int td_seat_off(td_state *s, double t, double ll, double lr, td_transitio
 }
 
 /* _Detector._posture_held: in sit, a thigh upright for P_QUIET_HOLD is walk; in walk, both seated and still
- * since the last transition, the feet under 1.5 x the seated load (or TD_SEATED_LOAD_FRAC of the standing), is sit */
+ * since the last transition, a foot down, the feet under TD_SIT_LOAD_RATIO x the seated load (or TD_SEATED_LOAD_FRAC
+ * of the standing), is sit */
 static int td_posture_held(td_state *s, double t, double load, td_transition *out) {
     td_leg *L = &s->left, *R = &s->right;
     double ws = s->w_seat, wt = s->w_stand, since;
@@ -1124,7 +1126,7 @@ static int td_posture_held(td_state *s, double t, double load, td_transition *ou
     }
     since = s->seat_since > s->t_last ? s->seat_since : s->t_last; /* Python max(seat_since, t_last) */
     if (t - since < P_QUIET_HOLD || L->dead || R->dead || !(L->contact || R->contact)
-        || !(load < 1.5 * ws || load < TD_SEATED_LOAD_FRAC * wt))
+        || !(load < TD_SIT_LOAD_RATIO * ws || load < TD_SEATED_LOAD_FRAC * wt))
         return 0;
     return td_fire(s, t, TD_SIT, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_SEATED_ABOVE, out);
 }
