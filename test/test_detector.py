@@ -662,6 +662,21 @@ def test_one_missing_sample_is_a_dropout():
     assert det.fault_counts["dropout"] == 0
 
 
+def test_a_wearer_who_starts_seated_is_seen_standing_up_within_0_8_s():
+    """With no standing seen, seat-off compares the feet with their seated load.  Feet carrying 28 % of the body
+    or more seated cannot reach 3.5 x it; both thighs leaving the seat (2 deg, extending) with the feet at 2.5 x
+    is the rise itself (before: the thigh's 8 deg rise decided, up to 0.91 s after the rise began)."""
+    delays = []
+    for seed in range(10):
+        rec = simulate("sit:5,stand:2,walk:4,stand:2", Subject(name="s", rate_hz=200.0, rise_momentum_s=0.45),
+                       seed=seed)
+        (label,) = [c.t_s for c in rec.changes() if c.source is Mode.SIT]
+        ups = [tr for tr in replay(rec, Detector.from_yaml()).transitions if tr.name == "sit_to_walk"]
+        assert len(ups) == 1 and ups[0].feature == "foot_load", (seed, ups)
+        delays.append(ups[0].t_s - label)
+    assert max(delays) <= 0.8 and sorted(delays)[5] <= 0.5, delays
+
+
 def test_an_insole_stuck_high_under_a_seated_wearer_is_no_stand_up():
     """Seat-off needs each foot to take its share: one insole stuck at the body weight (or 2000 N) while the
     wearer sits made both loads' sum pass the standing load at once, a false S->W 2 s before the stand-up."""

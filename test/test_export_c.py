@@ -547,3 +547,11 @@ def test_a_zero_insole_from_the_start_and_a_missing_sample_are_the_same(lib):
     bad = faults.zero_insole(rec, "left", float(rec.t_s[0]), float(rec.t_s[-1]))
     rows = [r for i, r in enumerate(_rows(bad)) if i % 997 != 500]  # and a sample lost every ~5 s
     _assert_same(rows, Detector.from_yaml(), CDetector(lib), "zero from the start, samples lost")
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_stand_up_from_a_seated_start_is_the_same(lib, seed):
+    rec = synth.simulate("sit:5,stand:2,walk:4,stand:2", synth.Subject(name="s", rate_hz=200.0, rise_momentum_s=0.45),
+                         seed=seed)
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "seated start")
+    assert [t[4] for t in trs if t[1] == int(Mode.SIT)] == [FEATURE_IDS["foot_load"]]

@@ -92,6 +92,11 @@ _SEAT_OFF_FRAC = 0.85
 # before any standing is seen (a wearer who starts seated): the feet carry this multiple of their seated load (seated
 # feet carry 15-30 % of the body weight, so 3.5x is 50-105 %: near seat-off, above a seated shift of the feet)
 _SEAT_OFF_RATIO = 3.5
+# ... or this multiple with both thighs this far below their seated angles and extending: feet that carry 30 % of the
+# body seated cannot reach 3.5x (105 %), and the thigh's rise then decided, up to 0.9-1.0 s after the rise began
+# (helper probe, seated starts); the thighs leaving the seat with the feet loaded is the rise itself
+_SEAT_OFF_LEAVING_RATIO = 2.5
+_SEAT_OFF_LEAVING_DEG = 2.0
 _SEAT_OFF_MIN_ON = 5.0  # ... and never below this many contact_on_n (feet resting lightly, then placed, are no rise)
 # ... each foot this many times its own seated load at least (an insole stuck high under a seated wearer is not it;
 # "each foot 0.3 x the cut" refused a wearer rising with 75-80 % of the weight on one leg: helper probe, 0.9-1.0 s late)
@@ -1215,8 +1220,10 @@ class Detector:
     def _seat_off(self, t_s: float, ll: float, lr: float) -> Transition | None:
         """Seated (this sitting's angles learnt): the feet take the body's weight off the seat.  Against the
         standing load once the wearer has stood (``_SEAT_OFF_FRAC`` of it), else against the seated load
-        (``_SEAT_OFF_RATIO`` times it); only when the seat took weight (``_SEATED_LOAD_FRAC``), so feet that read
-        the same seated as standing leave the stand-up to the thigh's rise.  Each foot takes
+        (``_SEAT_OFF_RATIO`` times it, or ``_SEAT_OFF_LEAVING_RATIO`` times it with both thighs already
+        ``_SEAT_OFF_LEAVING_DEG`` off the seat and extending); only when the seat took weight
+        (``_SEATED_LOAD_FRAC``), so feet that read the same seated as standing leave the stand-up to the thigh's
+        rise.  Each foot takes
         ``_SEAT_OFF_OWN`` times its own seated load at least (and ``contact_on_n``): an insole stuck high under a
         seated wearer is not a stand-up, and a wearer who rises mostly on one leg (75-80 % of the weight on it:
         a hemiparetic wearer) still takes weight onto the other."""
@@ -1228,6 +1235,11 @@ class Detector:
                 return None
         elif ws > 0.0:
             cut, ref, why = _SEAT_OFF_RATIO, ws, "seat-off (the feet carry 3.5x the seated load; no standing seen yet)"
+            lg, rg = self._left, self._right
+            if _SEAT_OFF_LEAVING_RATIO * ws <= load < cut * ws and lg.v < 0.0 and rg.v < 0.0 \
+                    and lg.tf <= lg.seat - _SEAT_OFF_LEAVING_DEG and rg.tf <= rg.seat - _SEAT_OFF_LEAVING_DEG:
+                cut, why = _SEAT_OFF_LEAVING_RATIO, ("seat-off (the feet carry 2.5x the seated load, both thighs "
+                                                     "leaving the seat; no standing seen yet)")
         else:
             return None
         left, right = self._left, self._right

@@ -575,6 +575,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SEAT_OFF_FRAC 0.85
 #define TD_SEAT_OFF_RATIO 3.5
 #define TD_SEAT_OFF_OWN 1.5 /* detector._SEAT_OFF_OWN */
+#define TD_SEAT_OFF_LEAVING_RATIO 2.5 /* detector._SEAT_OFF_LEAVING_RATIO */
+#define TD_SEAT_OFF_LEAVING_DEG 2.0 /* detector._SEAT_OFF_LEAVING_DEG */
 #define TD_RISE_LOAD_RATIO 1.2 /* detector._RISE_LOAD_RATIO */
 #define TD_SIT_LOAD_RATIO 1.5 /* detector._SIT_LOAD_RATIO */
 #define TD_SEAT_OFF_MIN_ON 5.0
@@ -1097,6 +1099,11 @@ static int td_seat_off(td_state *s, double t, double ll, double lr, td_transitio
     } else if (ws > 0.0) {
         cut = TD_SEAT_OFF_RATIO;
         ref = ws;
+        /* or TD_SEAT_OFF_LEAVING_RATIO x it, both thighs TD_SEAT_OFF_LEAVING_DEG off the seat and extending */
+        if (TD_SEAT_OFF_LEAVING_RATIO * ws <= ll + lr && ll + lr < cut * ws && s->left.v < 0.0 && s->right.v < 0.0
+            && s->left.tf <= s->left.seat - TD_SEAT_OFF_LEAVING_DEG
+            && s->right.tf <= s->right.seat - TD_SEAT_OFF_LEAVING_DEG)
+            cut = TD_SEAT_OFF_LEAVING_RATIO;
     } else {
         return 0;
     }
