@@ -601,27 +601,22 @@ def test_a_posture_held_corrects_a_mode_given_wrong():
     from conftest import seated_activity
 
     rec, up = seated_activity("asym", 0)
-    t = rec.t_s
-    t_given = up - 6.0  # seated and still by then
-    det = Detector.from_yaml()
-    got = []
-    for row in rec.rows():
-        if row[0] == t[np.searchsorted(t, t_given)]:
-            det.set_mode(Mode.WALK)
-        tr = det.update(*row)
-        if tr is not None and row[0] > t_given:
-            got.append((tr.name, tr.feature, round(tr.t_s - t_given, 2)))
+
+    def after_given(t_given, mode):  # (name, feature, seconds after t_given) of each transition after it
+        at = rec.t_s[np.searchsorted(rec.t_s, t_given)]
+        det, got = Detector.from_yaml(), []
+        for row in rec.rows():
+            if row[0] == at:
+                det.set_mode(mode)
+            tr = det.update(*row)
+            if tr is not None and row[0] > t_given:
+                got.append((tr.name, tr.feature, round(tr.t_s - t_given, 2)))
+        return got
+
+    got = after_given(up - 6.0, Mode.WALK)  # seated and still by then
     assert got[0][:2] == ("walk_to_sit", "posture") and 0.5 <= got[0][2] <= 0.6, got
     assert got[1][:2] == ("sit_to_walk", "foot_load"), got
-    det = Detector.from_yaml()
-    walking = up + 3.0
-    got = []
-    for row in rec.rows():
-        if row[0] == t[np.searchsorted(t, walking)]:
-            det.set_mode(Mode.SIT)
-        tr = det.update(*row)
-        if tr is not None and row[0] > walking:
-            got.append((tr.name, tr.feature, round(tr.t_s - walking, 2)))
+    got = after_given(up + 3.0, Mode.SIT)  # walking by then
     assert got[:1] == [("sit_to_walk", "posture", got[0][2])] and 0.5 <= got[0][2] <= 0.6, got
 
 

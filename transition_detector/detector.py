@@ -1228,6 +1228,7 @@ class Detector:
         seated wearer is not a stand-up, and a wearer who rises mostly on one leg (75-80 % of the weight on it:
         a hemiparetic wearer) still takes weight onto the other."""
         ws, wt = self._w_seat, self._w_stand
+        left, right = self._left, self._right
         load = ll + lr
         if wt == wt:
             cut, ref, why = _SEAT_OFF_FRAC, wt, "seat-off (the feet carry the standing load)"
@@ -1235,14 +1236,12 @@ class Detector:
                 return None
         elif ws > 0.0:
             cut, ref, why = _SEAT_OFF_RATIO, ws, "seat-off (the feet carry 3.5x the seated load; no standing seen yet)"
-            lg, rg = self._left, self._right
-            if _SEAT_OFF_LEAVING_RATIO * ws <= load < cut * ws and lg.v < 0.0 and rg.v < 0.0 \
-                    and lg.tf <= lg.seat - _SEAT_OFF_LEAVING_DEG and rg.tf <= rg.seat - _SEAT_OFF_LEAVING_DEG:
+            if _SEAT_OFF_LEAVING_RATIO * ws <= load < cut * ws and left.v < 0.0 and right.v < 0.0 \
+                    and left.tf <= left.seat - _SEAT_OFF_LEAVING_DEG and right.tf <= right.seat - _SEAT_OFF_LEAVING_DEG:
                 cut, why = _SEAT_OFF_LEAVING_RATIO, ("seat-off (the feet carry 2.5x the seated load, both thighs "
                                                      "leaving the seat; no standing seen yet)")
         else:
             return None
-        left, right = self._left, self._right
         if load >= cut * ref and ll >= _SEAT_OFF_OWN * left.seat_load and lr >= _SEAT_OFF_OWN * right.seat_load \
                 and ll >= left._on and lr >= right._on and load >= _SEAT_OFF_MIN_ON * left._on:
             return self._fire(t_s, Mode.WALK, "both", "foot_load", load / ref, cut, why)
