@@ -54,14 +54,17 @@ def test_level_walking_raises_at_most_the_measured_false_transitions(replays):
 def test_the_real_stopping_step_is_no_descent_because_the_other_foot_stays_down():
     """ccw_fast ends with a stopping step whose ICF-2 (13.4 deg) and trailing thigh are inside the W->SD box:
     the paper's rule (fire at the heel strike) gives W->SD there; waiting for the other foot's toe-off does not,
-    because that foot stays down."""
+    because that foot stays down.  (With the standing angles learnt the trailing thigh there reads 1.4 deg, under
+    the box's 3.8 anyway: the trial stands still for a moment at 14 s.  ``standing_hold_s`` 5 s keeps the 5 deg
+    default until the stop, as the reference was before stillness was judged on the slow velocity.)"""
     from transition_detector.modes import Mode
 
     (path,) = [p for p in TRIALS if "ccw_fast" in str(p)]
     rec = read_camargo(path)
-    at_hs = [tr for tr in replay(rec, Detector.from_yaml(descent_confirm_s=0.0)).transitions]
+    at_hs = [tr for tr in replay(rec, Detector.from_yaml(descent_confirm_s=0.0, standing_hold_s=5.0)).transitions]
     assert [(tr.target, tr.feature) for tr in at_hs][:1] == [(Mode.STAIR_DESCENT, "icf2")]
     assert 13.0 < at_hs[0].value < 14.0
+    assert replay(rec, Detector.from_yaml(standing_hold_s=5.0)).transitions == []
     assert replay(rec, Detector.from_yaml()).transitions == []
 
 
@@ -82,3 +85,25 @@ def test_a_stopping_step_on_a_constant_kinematic_load_waits_for_its_toe_off():
                               thigh_right_deg=stand_r + 1.3 * (rec.thigh_right_deg - stand_r))
     late = faults.shift_contacts(big, 0.05)
     assert replay(late, Detector.from_yaml()).transitions == []
+
+
+def test_a_level_swing_peak_read_with_the_other_foot_off_is_no_stair_ascent():
+    """cw_fast with the range of motion x 1.3 about 5 deg (a larger, faster wearer): its swings peak at ICF-1
+    44-47 deg, above the W->SA cut, and the peak is read at the landing, when the other foot has already left
+    the ground and its thigh swings forward (18.86 s: other foot airborne).  A stair swing peaks while the other
+    leg lifts the body from the step below: W->SA at an MHF needs the other foot down and its thigh no faster
+    than ``ascent_other_max_dps``.  Off, the trial gives two W->SA / SA->W pairs; on, only the one whose other foot
+    is down (22.42 s)."""
+    import dataclasses
+
+    from transition_detector.modes import Mode
+
+    (path,) = [p for p in TRIALS if "cw_fast" in str(p) and "ccw" not in str(p)]
+    rec = read_camargo(path)
+    big = dataclasses.replace(rec, thigh_left_deg=5.0 + 1.3 * (rec.thigh_left_deg - 5.0),
+                              thigh_right_deg=5.0 + 1.3 * (rec.thigh_right_deg - 5.0))
+    off = [tr for tr in replay(big, Detector.from_yaml(ascent_other_max_dps=5000.0)).transitions
+           if tr.target is Mode.STAIR_ASCENT]
+    on = [tr for tr in replay(big, Detector.from_yaml()).transitions if tr.target is Mode.STAIR_ASCENT]
+    assert [round(tr.t_s, 2) for tr in off] == [18.86, 22.16]
+    assert [round(tr.t_s, 2) for tr in on] == [22.42]

@@ -555,3 +555,43 @@ def test_a_stand_up_from_a_seated_start_is_the_same(lib, seed):
                          seed=seed)
     trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "seated start")
     assert [t[4] for t in trs if t[1] == int(Mode.SIT)] == [FEATURE_IDS["foot_load"]]
+
+
+def test_a_noisy_encoder_learning_the_standing_angle_is_the_same(lib):
+    rec = synth.simulate("stand:3,walk:6,stand:3,sit:4,stand:3,walk:4",
+                         synth.Subject(name="n", rate_hz=200.0, stand_angle_deg=-3.0, noise_deg=1.0), seed=0)
+    det = Detector.from_yaml()
+    _assert_same(_rows(rec), det, CDetector(lib), "noisy encoder, standing")
+    assert abs(det.standing_angles()[0] + 3.0) < 0.5
+
+
+def test_a_dead_insoles_noisy_swing_start_is_the_same(lib):
+    rec = synth.simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2",
+                         synth.Subject(name="a", rate_hz=200.0, noise_deg=0.5), seed=0)
+    bad = faults.zero_insole(rec, "left", float(rec.t_s[0]) + 4.0)
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "dead insole, noisy swing start")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]
+
+
+@pytest.mark.parametrize("sa_other", (5000.0, 60.0, 0.0))
+def test_a_level_swing_peak_with_the_other_foot_off_is_the_same(tmp_path, sa_other):
+    import dataclasses
+
+    from conftest import camargo_trials
+    from transition_detector.camargo import read_camargo
+
+    trials = [p for p in camargo_trials() if "cw_fast" in str(p) and "ccw" not in str(p)]
+    if not trials:
+        pytest.skip("../shared/data/camargo_gt21 not present")
+    rec = read_camargo(trials[0])
+    big = dataclasses.replace(rec, thigh_left_deg=5.0 + 1.3 * (rec.thigh_left_deg - 5.0),
+                              thigh_right_deg=5.0 + 1.3 * (rec.thigh_right_deg - 5.0))
+    from transition_detector.export_c import generate
+
+    cfg = load_config(None, {"ascent_other_max_dps": sa_other})
+    src, hdr = generate(cfg, "td_detector")
+    (tmp_path / "td_detector.h").write_text(hdr)
+    c_path = tmp_path / "td_detector.c"
+    c_path.write_text(src)
+    trs = _assert_same(_rows(big), Detector(cfg), CDetector(load_library(compile_shared(c_path))), "other foot off")
+    assert trs

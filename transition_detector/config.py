@@ -159,6 +159,13 @@ PARAMETERS: dict[str, ParamSpec] = {
         "paper's W->SA missed by a few degrees); only after a heel strike with the other thigh behind since the "
         "last transition; 90 = off",
     ),
+    "ascent_other_max_dps": ParamSpec(
+        60.0, 0.0, 5000.0, "deg/s",
+        "W->SA at a swing's flexion peak only while the other foot is down (or its insole dead) and its thigh "
+        "flexes slower than this: a stair swing peaks while the other leg lifts the body on the step below (its "
+        "thigh extending), a level step's peak read at its landing finds the other foot already off and its thigh "
+        "swinging forward (a stair swing missed so is still caught at its landing, ascent_hs_angle_deg); 5000 = off",
+    ),
     "stair_hysteresis_deg": ParamSpec(
         3.0, 0.0, 30.0, "deg",
         "a stair exit on the paper's feature (SA->W on ICF-1, SD->W on ICF-2) also needs the feature this far "
@@ -274,6 +281,7 @@ class EventConfig:
     level_contra_deg: float = PARAMETERS["level_contra_deg"].default
     level_contra_ascent_deg: float = PARAMETERS["level_contra_ascent_deg"].default
     ascent_hs_angle_deg: float = PARAMETERS["ascent_hs_angle_deg"].default
+    ascent_other_max_dps: float = PARAMETERS["ascent_other_max_dps"].default
     stair_hysteresis_deg: float = PARAMETERS["stair_hysteresis_deg"].default
     sit_max_split_deg: float = PARAMETERS["sit_max_split_deg"].default
     sit_max_rate_dps: float = PARAMETERS["sit_max_rate_dps"].default

@@ -121,6 +121,12 @@ _STAIR_STOP_BAND_DEG = 8.0
 # descent 1.6 s after the label.  2x: four of helper-20's step-to sets 265 -> 281 false, 1.5x: 273; the first
 # pause of a step-to wearer, before the guard below knows them, reads as a stop more often)
 _STAIR_STOP_V_RATIO = 1.5
+# stillness (quiet standing, seated) is judged on the thigh velocity low-passed once more with this time constant:
+# white encoder noise of 1 deg at 100-200 Hz gives the control-rate velocity a 26 deg/s standard deviation, so the
+# 30 deg/s test was never met for 0.5 s and a noisy wearer's standing and seated angles were never learnt (helper
+# probe's independent recordings, 0.6-1 deg noise: 13 of 20 subjects kept the 5 deg default).  0.05 s leaves 6 deg/s
+# (1 deg at 100 Hz) and lags a movement's onset by 0.05 s (0.1 s learnt a sit-down's first 8 deg as standing)
+_STILL_TAU_S = 0.05
 # ... but a wearer who climbs step-to (both feet on each step, a pause between) stands so on every step: a stair mode
 # that resumes within _STEP_TO_S of a stop by standing shows it, and from then on (until reset) only quiet standing
 # for _STEP_TO_HOLD_S ends a stair mode for this wearer (helper probe, step-to stairs with 0.1-0.8 s pauses: the stop
@@ -162,7 +168,7 @@ class _Leg:
     """Event detection for one thigh and foot; all state is private."""
 
     __slots__ = (
-        "name", "tf", "v", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
+        "name", "tf", "v", "vs", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
@@ -189,6 +195,7 @@ class _Leg:
         """Forget the past: filters start at this sample, no event pending."""
         self.tf = theta
         self.v = 0.0
+        self.vs = 0.0  # the velocity low-passed with _STILL_TAU_S: what stillness is judged on, deg/s
         self.raw = theta
         self.contact = load >= self._on
         self.t_change = t
@@ -223,7 +230,7 @@ class _Leg:
         self.dead = True
         self.mhf_done = False
         self.fast = False
-        self.smax = self.tf
+        self.smax = self.smin = self.tf
 
     def unseen_since(self, t: float) -> bool:
         """Whether this foot's heel strikes may have gone unseen since ``t``: its insole is dead, or read again
@@ -297,20 +304,29 @@ class _Leg:
         return ev | self._crossings(t, tf, theta, load)
 
     def _dead_step(self, t: float, tf: float, v: float) -> int:
-        """No usable load: the MHF from the thigh alone (a new swing once it extends again), no HS."""
+        """No usable load: the MHF from the thigh alone (a new swing once it extends again), no HS.  As with a
+        live insole, the peak must stand ``_MHF_MIN_RISE_DEG`` above the lowest angle before the flexion: encoder
+        noise of 0.3 deg at the turn from stance to swing gave a "peak" at the swing's first sample (ICF-1 -0.3 deg
+        in an ascent: SA->W mid-flight, then W->SA at the next swing; helper probe's independent stairs, an insole
+        dead: 21-23 false in 20 recordings)."""
         if not self.mhf_done:
             if tf > self.smax or (v < 0.0 and not self.fast):  # follow the extension down to the swing's start
                 self.smax = tf
+            if not self.fast and tf < self.smin:
+                self.smin = tf
             if v > self._vmin:
                 self.fast = True
             elif v <= 0.0 and self.fast:
+                if self.smax - self.smin < _MHF_MIN_RISE_DEG:
+                    self.fast = False  # a wobble as the swing begins, not its peak: wait for that
+                    return 0
                 self.mhf_done = True
                 self.theta_mhf = self.smax
                 return _MHF
         elif v < -self._vmin:
             self.mhf_done = False
             self.fast = False
-            self.smax = tf
+            self.smax = self.smin = tf
             self.t_swing = t
         return 0
 
@@ -456,6 +472,7 @@ class Detector:
         }
         self._posture = bool(ev.posture_mode)
         self._stair_hs = ev.ascent_hs_angle_deg if ev.ascent_hs_angle_deg < 90.0 else math.inf
+        self._sa_other = ev.ascent_other_max_dps if ev.ascent_other_max_dps < 5000.0 else math.inf
         self._max_rate = ev.max_thigh_rate_dps
         self._max_jump = ev.max_jump_s
         self._fault_win = ev.fault_window_s
@@ -798,6 +815,9 @@ class Detector:
         inv_dt = 1.0 / dt
         evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
         evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
+        a = dt / (_STILL_TAU_S + dt)
+        left.vs += a * (left.v - left.vs)
+        right.vs += a * (right.v - right.vs)
         if self._held:  # held readings: the filters settle, but a "peak" where the thigh froze is no gait event,
             evl = evr = 0  # nor is the stillness a standing
             self._quiet_since = _INF
@@ -1108,13 +1128,13 @@ class Detector:
         q = self._quiet_v
         qs = _STAIR_STOP_V_RATIO * q
         band = _STAIR_STOP_BAND_DEG * self._scale
-        if (-qs < left.v < qs and -qs < right.v < qs and -band < left.tf - left.ref < band
+        if (-qs < left.vs < qs and -qs < right.vs < qs and -band < left.tf - left.ref < band
                 and -band < right.tf - right.ref < band):
             if self._upright_since == _INF:
                 self._upright_since = t_s
         else:
             self._upright_since = _INF
-        if -q < left.v < q and -q < right.v < q:
+        if -q < left.vs < q and -q < right.vs < q:
             if self._quiet_since == _INF:
                 self._quiet_since = t_s
             elif t_s - self._quiet_since >= self._quiet_hold:
@@ -1146,7 +1166,7 @@ class Detector:
         and the independent stairs read ICF-1 and the trailing thigh 6-8 deg off (helper probe: indep_s13 a false
         SA->W / W->SA pair, 23 of 140 transitions lost or late)."""
         if not (left.tf < left._b - left._h and right.tf < right._b - right._h and self._mode is not Mode.SIT
-                and -self._quiet_v < left.v < self._quiet_v and -self._quiet_v < right.v < self._quiet_v):
+                and -self._quiet_v < left.vs < self._quiet_v and -self._quiet_v < right.vs < self._quiet_v):
             self._one_since = _INF
         elif self._one_since == _INF:
             self._one_since = t_s
@@ -1160,7 +1180,7 @@ class Detector:
         seated angle keeps its last value, except at the sitting's first estimate (a crossed thigh's drifted seat
         made uncrossing a stand-up)."""
         q = self._quiet_v
-        if -q < left.v < q and -q < right.v < q:
+        if -q < left.vs < q and -q < right.vs < q:
             if self._seat_since == _INF:
                 self._seat_since = t_s
             elif t_s - self._seat_since >= 0.5 * self._quiet_hold:
@@ -1324,6 +1344,10 @@ class Detector:
                     if not g(self._feature(leg, f)):
                         break
                 else:
+                    if target is Mode.STAIR_ASCENT and bit == _MHF and self._sa_other != _INF:
+                        o = self._right if leg is self._left else self._left
+                        if o.v > self._sa_other or not (o.contact or o.dead):
+                            continue
                     cut = nearest_end(ends, x)
                     if target is Mode.STAIR_DESCENT and self._confirm > 0.0 and self._hold_descent(
                             t_s, leg, (target, leg.name, feature, x, cut, reasons[leg.name])):

@@ -143,6 +143,7 @@ def _params(ev) -> str:
     learn_ref = bool(ev.standing_reference)
     ref0 = ev.standing_default_deg if learn_ref else 0.0
     stair_hs = ev.ascent_hs_angle_deg if ev.ascent_hs_angle_deg < 90.0 else math.inf
+    sa_other = ev.ascent_other_max_dps if ev.ascent_other_max_dps < 5000.0 else math.inf
 
     consts = [
         ("TAU", ev.velocity_tau_s), ("MAX_GAP", ev.max_gap_s), ("RESYNC", ev.resync_s),
@@ -156,7 +157,7 @@ def _params(ev) -> str:
         ("ADAPT_ROM", ev.adapt_nominal_rom_deg), ("ADAPT_MIN", ev.adapt_min_scale), ("ADAPT_MARGIN", ev.adapt_margin),
         ("ON", ev.contact_on_n), ("OFF", ev.contact_off_n), ("MIN_SWING", ev.min_swing_s),
         ("MIN_STANCE", ev.min_stance_s), ("VMIN", ev.mhf_min_velocity_dps), ("RISE", ev.stand_rise_deg),
-        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s), ("STAIR_HS", stair_hs),
+        ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s), ("STAIR_HS", stair_hs), ("SA_OTHER", sa_other),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
                ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))),
@@ -200,6 +201,8 @@ def _decide_cases(rules: dict) -> str:
             lines.append("                s->decisions++;\n")
             lines.append(f"                x = td_feature(s, g, {_FEAT_C[spec.feature]});\n")
             cond = [f"dec_{n}(x)"]
+            if spec.target is Mode.STAIR_ASCENT and spec.event is EventKind.MHF:  # (Detector._decide)
+                cond.append("td_other_supports(s, g)")
             for f, ivs, live in gates:  # (Detector._at_most_live: the descent exit's band, both insoles live)
                 both = "s->left.dead || s->right.dead || " if live else ""
                 cond.append("(" + both + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")")
@@ -487,7 +490,7 @@ typedef struct {
 } td_transition;
 
 typedef struct {
-    double tf, v, t_change, t_swing, smax, smin, rom, theta_mhf, theta_hs, contra_hs;
+    double tf, v, vs, t_change, t_swing, smax, smin, rom, theta_mhf, theta_hs, contra_hs;
     double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag, t_revive;
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
     int stance_moved; /* this stance's load moved between two loaded readings */
@@ -602,6 +605,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_STAIR_STOP_S 0.2 /* detector._STAIR_STOP_S */
 #define TD_STAIR_STOP_BAND_DEG 8.0 /* detector._STAIR_STOP_BAND_DEG */
 #define TD_STAIR_STOP_V_RATIO 1.5 /* detector._STAIR_STOP_V_RATIO */
+#define TD_STILL_TAU_S 0.05 /* detector._STILL_TAU_S */
 #define TD_STEP_TO_S 2.0 /* detector._STEP_TO_S */
 #define TD_STEP_TO_HOLD_S 1.5 /* detector._STEP_TO_HOLD_S */
 
@@ -614,6 +618,7 @@ static double td_abs(double x) { return x < 0.0 ? -x : x; }
 static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->tf = theta;
     g->v = 0.0;
+    g->vs = 0.0;
     g->raw = theta;
     g->contact = load >= P_ON;
     g->t_change = t;
@@ -647,7 +652,7 @@ static void leg_die(td_leg *g) {
     g->dead = 1;
     g->mhf_done = 0;
     g->fast = 0;
-    g->smax = g->tf;
+    g->smax = g->smin = g->tf;
 }
 
 /* _Leg.unseen_since: this foot's heel strikes may have gone unseen since t (insole dead, or read again after t) */
@@ -683,17 +688,23 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         if (!g->mhf_done) {
             if (tf > g->smax || (v < 0.0 && !g->fast)) /* follow the extension down to the swing's start */
                 g->smax = tf;
+            if (!g->fast && tf < g->smin)
+                g->smin = tf;
             if (v > P_VMIN) {
                 g->fast = 1;
             } else if (v <= 0.0 && g->fast) {
-                ev = TD_MHF;
-                g->mhf_done = 1;
-                g->theta_mhf = g->smax;
+                if (g->smax - g->smin < TD_MHF_MIN_RISE_DEG) {
+                    g->fast = 0; /* a wobble as the swing begins, not its peak: wait for that */
+                } else {
+                    ev = TD_MHF;
+                    g->mhf_done = 1;
+                    g->theta_mhf = g->smax;
+                }
             }
         } else if (v < -P_VMIN) {
             g->mhf_done = 0;
             g->fast = 0;
-            g->smax = tf;
+            g->smax = g->smin = tf;
             g->t_swing = t;
         }
     } else if (g->contact) {
@@ -868,6 +879,14 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
     return 0;
 }
 
+/* Detector._decide: W->SA at an MHF only while the other foot is down (or its insole dead) and its thigh flexes no
+   faster than P_SA_OTHER (a stair swing peaks while the other leg lifts the body; a level step's peak read at its
+   landing finds the other foot off, its thigh swinging) */
+static int td_other_supports(const td_state *s, const td_leg *g) {
+    const td_leg *o = g == &s->left ? &s->right : &s->left;
+    return P_SA_OTHER == INFINITY || (!(o->v > P_SA_OTHER) && (o->contact || o->dead));
+}
+
 static int td_decide(td_state *s, const td_leg *g, int leg, int ev, double t, td_transition *out) {
     double x;
     switch (s->mode) {
@@ -1010,8 +1029,8 @@ static void td_learn_standing(td_state *s, double dt) {
 static void td_quiet_one(td_state *s, double t, double dt) {
     td_leg *L = &s->left, *R = &s->right;
     double q = P_QUIET_V;
-    if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT && -q < L->v && L->v < q && -q < R->v
-          && R->v < q))
+    if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT && -q < L->vs && L->vs < q && -q < R->vs
+          && R->vs < q))
         s->one_since = INFINITY;
     else if (s->one_since == INFINITY)
         s->one_since = t;
@@ -1028,14 +1047,14 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
         return 0;
     }
     /* upright: both thighs near their standing angles, moving no faster than TD_STAIR_STOP_V_RATIO x quiet */
-    if (-qs < L->v && L->v < qs && -qs < R->v && R->v < qs && -band < L->tf - L->ref && L->tf - L->ref < band
+    if (-qs < L->vs && L->vs < qs && -qs < R->vs && R->vs < qs && -band < L->tf - L->ref && L->tf - L->ref < band
         && -band < R->tf - R->ref && R->tf - R->ref < band) {
         if (s->upright_since == INFINITY)
             s->upright_since = t;
     } else {
         s->upright_since = INFINITY;
     }
-    if (-q < L->v && L->v < q && -q < R->v && R->v < q) {
+    if (-q < L->vs && L->vs < q && -q < R->vs && R->vs < q) {
         if (s->quiet_since == INFINITY) {
             s->quiet_since = t;
         } else if (t - s->quiet_since >= P_QUIET_HOLD) {
@@ -1056,7 +1075,7 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
     td_leg *L = &s->left, *R = &s->right;
     double q = P_QUIET_V, k, w, load = ll + lr;
     int alive, lc, rc;
-    if (-q < L->v && L->v < q && -q < R->v && R->v < q) {
+    if (-q < L->vs && L->vs < q && -q < R->vs && R->vs < q) {
         if (s->seat_since == INFINITY) {
             s->seat_since = t;
         } else if (t - s->seat_since >= 0.5 * P_QUIET_HOLD) {
@@ -1515,6 +1534,9 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     inv_dt = 1.0 / dt;
     evl = leg_step(L, t, thl, ll, a, inv_dt);
     evr = leg_step(R, t, thr, lr, a, inv_dt);
+    a = dt / (TD_STILL_TAU_S + dt); /* stillness is judged on the velocity low-passed once more */
+    L->vs += a * (L->v - L->vs);
+    R->vs += a * (R->v - R->vs);
     if (s->held) { /* held readings: no gait event, no standing */
         evl = evr = 0;
         s->quiet_since = INFINITY;
