@@ -123,8 +123,8 @@ transition_detector:
     level_contra_ascent_deg: -11.0
     # in walk, a heel strike that lands like a stair step ends walking: the thigh still flexed this far above standing (a level step lands at 15-25), the other thigh not behind (-6 deg or more: it stands on the step below), and the swing's ICF-1 within stair_hysteresis_deg of the W->SA cut (a low stair swing the paper's W->SA missed by a few degrees); only after a heel strike with the other thigh behind since the last transition; 90 = off [deg]
     ascent_hs_angle_deg: 32.0
-    # W->SA at a swing's flexion peak only while the other foot is down (or its insole dead) and its thigh flexes slower than this: a stair swing peaks while the other leg lifts the body on the step below (its thigh extending), a level step's peak read at its landing finds the other foot already off and its thigh swinging forward (a stair swing missed so is still caught at its landing, ascent_hs_angle_deg); 5000 = off [deg/s]
-    ascent_other_max_dps: 60.0
+    # W->SA at a swing's flexion peak only while the other foot is down (or its insole dead) and its thigh moves no faster forward than this (its velocity low-passed over 0.05 s): a stair swing peaks while the other leg lifts the body from the step below, its thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging forward, and a descent's stance thigh flexes as the body is lowered (a stair swing refused so is still caught at its landing, ascent_hs_angle_deg); 5000 = off [deg/s]
+    ascent_other_max_dps: 0.0
     # a stair exit on the paper's feature (SA->W on ICF-1, SD->W on ICF-2) also needs the feature this far on the walking side of the entry cut (no flip-flop of one noisy feature around one cut); the W->SA cut less this also opens the stair step's ICF-1 window (ascent_hs_angle_deg) [deg]
     stair_hysteresis_deg: 3.0
     # a sit crossing counts only while the two thighs are within this of each other (sitting moves both thighs together; a swing moves one) [deg]

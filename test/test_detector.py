@@ -1558,3 +1558,16 @@ def test_a_dead_insoles_swing_starts_no_peak_on_encoder_noise(seed):
     rep = replay(bad, Detector.from_yaml())
     assert [t.target for t in rep.transitions] == [Mode.STAIR_ASCENT, Mode.WALK]
     assert rep.transitions[1].feature in ("stance_min", "contra_hs")
+
+
+@pytest.mark.parametrize("seed", (3, 5, 6))
+def test_an_ascent_does_not_end_at_a_peak_in_a_stair_swing_s_first_degrees(seed):
+    """A stair foot leaves with its thigh already flexing, so the stance's lowest angle lies well below it: with
+    1.5 deg of encoder noise the swing's first degrees turned into a "peak" 5 deg above that lowest angle (ICF-1
+    0.4-4.7 deg: SA->W mid-flight, then W->SA at the next swing).  In an ascent, an MHF exit needs the peak
+    ``_MHF_MIN_RISE_DEG`` above where the swing began as well."""
+    rec = simulate("stand:2,walk:6,stairs_up:14,walk:6,stand:2", Subject(name="a", rate_hz=200.0, noise_deg=1.5),
+                   seed=seed)
+    rep = replay(rec, Detector.from_yaml())
+    assert [t.target for t in rep.transitions] == [Mode.STAIR_ASCENT, Mode.WALK]
+    assert rep.transitions[1].feature == "contra_hs"

@@ -595,3 +595,11 @@ def test_a_level_swing_peak_with_the_other_foot_off_is_the_same(tmp_path, sa_oth
     c_path.write_text(src)
     trs = _assert_same(_rows(big), Detector(cfg), CDetector(load_library(compile_shared(c_path))), "other foot off")
     assert trs
+
+
+@pytest.mark.parametrize("seed", (3, 6))
+def test_a_noisy_ascent_whose_swing_starts_flexing_is_the_same(lib, seed):
+    rec = synth.simulate("stand:2,walk:6,stairs_up:14,walk:6,stand:2",
+                         synth.Subject(name="a", rate_hz=200.0, noise_deg=1.5), seed=seed)
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "noisy ascent")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]

@@ -160,11 +160,13 @@ PARAMETERS: dict[str, ParamSpec] = {
         "last transition; 90 = off",
     ),
     "ascent_other_max_dps": ParamSpec(
-        60.0, 0.0, 5000.0, "deg/s",
+        0.0, -100.0, 5000.0, "deg/s",
         "W->SA at a swing's flexion peak only while the other foot is down (or its insole dead) and its thigh "
-        "flexes slower than this: a stair swing peaks while the other leg lifts the body on the step below (its "
-        "thigh extending), a level step's peak read at its landing finds the other foot already off and its thigh "
-        "swinging forward (a stair swing missed so is still caught at its landing, ascent_hs_angle_deg); 5000 = off",
+        "moves no faster forward than this (its velocity low-passed over 0.05 s): a stair swing peaks while the "
+        "other leg lifts the body from the step below, its thigh extending; a level step's peak read at its "
+        "landing finds the other foot off or its thigh swinging forward, and a descent's stance thigh flexes as "
+        "the body is lowered (a stair swing refused so is still caught at its landing, ascent_hs_angle_deg); "
+        "5000 = off",
     ),
     "stair_hysteresis_deg": ParamSpec(
         3.0, 0.0, 30.0, "deg",

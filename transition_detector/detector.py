@@ -170,7 +170,7 @@ class _Leg:
     __slots__ = (
         "name", "tf", "v", "vs", "contact", "t_change", "t_swing", "fast", "mhf_done", "smax",
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
-        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
+        "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
         "seat_load",
     )
@@ -204,6 +204,7 @@ class _Leg:
         self.mhf_done = True  # a swing already under way when we start has no usable MHF
         self.smax = theta
         self.smin = theta
+        self.sstart = theta  # where this swing's flexion began: its toe-off angle, or lower if it extended on
         self.rom = math.nan
         self.theta_mhf = math.nan
         self.theta_hs = math.nan
@@ -280,7 +281,7 @@ class _Leg:
             if tf > self.smax:
                 self.smax = tf
             elif v < 0.0 and not self.fast:  # still extending: the swing's flexion (and its MHF) has not begun
-                self.smax = tf
+                self.smax = self.sstart = tf
             if not self.mhf_done:
                 if v > self._vmin:
                     self.fast = True
@@ -338,7 +339,7 @@ class _Leg:
         self.t_swing = t
         self.fast = False
         self.mhf_done = False
-        self.smax = tf
+        self.smax = self.sstart = tf
         self.theta_mhf = math.nan
         self.theta_to = tf
         return _TO
@@ -1344,9 +1345,16 @@ class Detector:
                     if not g(self._feature(leg, f)):
                         break
                 else:
+                    if bit == _MHF and target is Mode.WALK and self._mode is Mode.STAIR_ASCENT and not leg.dead \
+                            and leg.theta_mhf - leg.sstart < _MHF_MIN_RISE_DEG:
+                        # a "peak" in the swing's first degrees is no swing's: a stair foot leaves with its thigh
+                        # already flexing, and 1 deg of encoder noise there read ICF-1 3-6 deg (SA->W mid-flight,
+                        # then W->SA at the next swing; helper probe).  A descent swing may rise only a few degrees
+                        # above its toe-off, so the event itself keeps the stance's lowest angle as its reference
+                        continue
                     if target is Mode.STAIR_ASCENT and bit == _MHF and self._sa_other != _INF:
                         o = self._right if leg is self._left else self._left
-                        if o.v > self._sa_other or not (o.contact or o.dead):
+                        if o.vs > self._sa_other or not (o.contact or o.dead):
                             continue
                     cut = nearest_end(ends, x)
                     if target is Mode.STAIR_DESCENT and self._confirm > 0.0 and self._hold_descent(

@@ -203,6 +203,8 @@ def _decide_cases(rules: dict) -> str:
             cond = [f"dec_{n}(x)"]
             if spec.target is Mode.STAIR_ASCENT and spec.event is EventKind.MHF:  # (Detector._decide)
                 cond.append("td_other_supports(s, g)")
+            if m is Mode.STAIR_ASCENT and spec.target is Mode.WALK and spec.event is EventKind.MHF:
+                cond.append("(g->dead || !(g->theta_mhf - g->sstart < TD_MHF_MIN_RISE_DEG))")
             for f, ivs, live in gates:  # (Detector._at_most_live: the descent exit's band, both insoles live)
                 both = "s->left.dead || s->right.dead || " if live else ""
                 cond.append("(" + both + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")")
@@ -490,7 +492,7 @@ typedef struct {
 } td_transition;
 
 typedef struct {
-    double tf, v, vs, t_change, t_swing, smax, smin, rom, theta_mhf, theta_hs, contra_hs;
+    double tf, v, vs, t_change, t_swing, smax, smin, sstart, rom, theta_mhf, theta_hs, contra_hs;
     double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag, t_revive;
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
     int stance_moved; /* this stance's load moved between two loaded readings */
@@ -627,6 +629,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->mhf_done = 1;
     g->smax = theta;
     g->smin = theta;
+    g->sstart = theta;
     g->rom = NAN;
     g->theta_mhf = NAN;
     g->theta_hs = NAN;
@@ -726,7 +729,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             g->t_swing = t;
             g->fast = 0;
             g->mhf_done = 0;
-            g->smax = tf;
+            g->smax = g->sstart = tf;
             g->theta_mhf = NAN;
             g->theta_to = tf;
             ev |= TD_TO;
@@ -735,7 +738,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         if (tf > g->smax)
             g->smax = tf;
         else if (v < 0.0 && !g->fast) /* still extending: the swing's flexion has not begun */
-            g->smax = tf;
+            g->smax = g->sstart = tf;
         if (!g->mhf_done) {
             if (v > P_VMIN) {
                 g->fast = 1;
@@ -879,12 +882,12 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
     return 0;
 }
 
-/* Detector._decide: W->SA at an MHF only while the other foot is down (or its insole dead) and its thigh flexes no
-   faster than P_SA_OTHER (a stair swing peaks while the other leg lifts the body; a level step's peak read at its
-   landing finds the other foot off, its thigh swinging) */
+/* Detector._decide: W->SA at an MHF only while the other foot is down (or its insole dead) and its thigh (the slow
+   velocity) moves forward no faster than P_SA_OTHER (a stair swing peaks while the other leg lifts the body, its
+   thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging) */
 static int td_other_supports(const td_state *s, const td_leg *g) {
     const td_leg *o = g == &s->left ? &s->right : &s->left;
-    return P_SA_OTHER == INFINITY || (!(o->v > P_SA_OTHER) && (o->contact || o->dead));
+    return P_SA_OTHER == INFINITY || (!(o->vs > P_SA_OTHER) && (o->contact || o->dead));
 }
 
 static int td_decide(td_state *s, const td_leg *g, int leg, int ev, double t, td_transition *out) {
