@@ -24,6 +24,15 @@ def camargo_trials():
     return sorted((CAMARGO / "ik").glob("*.mat"))
 
 
+def larger_wearer(rec, scale, about_left, about_right):
+    """``rec`` as a wearer whose thighs swing ``scale`` times as far about these angles (deg): each thigh's range of
+    motion scaled about its standing angle; loads and labels as recorded."""
+    import dataclasses
+
+    return dataclasses.replace(rec, thigh_left_deg=about_left + scale * (rec.thigh_left_deg - about_left),
+                               thigh_right_deg=about_right + scale * (rec.thigh_right_deg - about_right))
+
+
 def keyed_rows(t0, rate, keys, sway=True):
     """Rows ``(t, thigh_l, thigh_r, load_l, load_r)`` from ``t0`` at ``rate``, interpolating ``keys``: a list of
     ``(t from t0, thigh_l, thigh_r, load_l, load_r)``; a loaded reading sways by 1 N (a live insole)."""

@@ -1,7 +1,7 @@
 """Real recordings (Camargo et al. 2021); skipped when ../shared/data is absent."""
 import pytest
 
-from conftest import camargo_trials
+from conftest import camargo_trials, larger_wearer
 from transition_detector import Detector
 from transition_detector.camargo import plate_onsets, read_camargo
 from transition_detector.evaluation import replay
@@ -74,15 +74,12 @@ def test_a_stopping_step_on_a_constant_kinematic_load_waits_for_its_toe_off():
     x 1.3 about its standing angle (a larger wearer) and contacts 50 ms late: a stopping step meets the W->SD box
     (ICF-2 10.8, other thigh 7.4 deg), and the standing thigh wobbles 2 deg on that constant load.  The wobble
     is no toe-off: no transition (it was W->SD, then SD->W at the stop)."""
-    import dataclasses
-
     from transition_detector import faults
 
     (path,) = [p for p in TRIALS if "cw_slow" in str(p) and "ccw" not in str(p)]
     rec = read_camargo(path)
     stand_l, stand_r = 4.25, 7.30  # its quiet-standing thigh angles (median over 0.5 s of double support)
-    big = dataclasses.replace(rec, thigh_left_deg=stand_l + 1.3 * (rec.thigh_left_deg - stand_l),
-                              thigh_right_deg=stand_r + 1.3 * (rec.thigh_right_deg - stand_r))
+    big = larger_wearer(rec, 1.3, stand_l, stand_r)
     late = faults.shift_contacts(big, 0.05)
     assert replay(late, Detector.from_yaml()).transitions == []
 
@@ -91,17 +88,14 @@ def test_a_level_swing_peak_read_with_the_other_foot_off_is_no_stair_ascent():
     """cw_fast with the range of motion x 1.3 about 5 deg (a larger, faster wearer): its swings peak at ICF-1
     44-47 deg, above the W->SA cut, and the peak is read at the landing, when the other foot has already left
     the ground and its thigh swings forward (18.86 s: other foot airborne).  A stair swing peaks while the other
-    leg lifts the body from the step below: W->SA at an MHF needs the other foot down and its thigh no faster
-    than ``ascent_other_max_dps``.  Off, the trial gives two W->SA / SA->W pairs; on, only the one whose other foot
-    is down (22.42 s)."""
-    import dataclasses
-
+    leg lifts the body from the step below: W->SA at an MHF needs the other foot down and its thigh moving
+    forward no faster than ``ascent_other_max_dps`` (0: extending).  Off, the trial gives two W->SA / SA->W pairs;
+    on, only the one whose other foot is down and thigh extending (22.42 s)."""
     from transition_detector.modes import Mode
 
     (path,) = [p for p in TRIALS if "cw_fast" in str(p) and "ccw" not in str(p)]
     rec = read_camargo(path)
-    big = dataclasses.replace(rec, thigh_left_deg=5.0 + 1.3 * (rec.thigh_left_deg - 5.0),
-                              thigh_right_deg=5.0 + 1.3 * (rec.thigh_right_deg - 5.0))
+    big = larger_wearer(rec, 1.3, 5.0, 5.0)
     off = [tr for tr in replay(big, Detector.from_yaml(ascent_other_max_dps=5000.0)).transitions
            if tr.target is Mode.STAIR_ASCENT]
     on = [tr for tr in replay(big, Detector.from_yaml()).transitions if tr.target is Mode.STAIR_ASCENT]

@@ -496,17 +496,14 @@ def test_a_sit_down_whose_second_thigh_follows_late_is_the_same(lib):
 
 
 def test_a_stopping_step_on_a_constant_kinematic_load_is_the_same(lib):
-    import dataclasses
-
-    from conftest import camargo_trials
+    from conftest import camargo_trials, larger_wearer
     from transition_detector.camargo import read_camargo
 
     trials = [p for p in camargo_trials() if "cw_slow" in str(p) and "ccw" not in str(p)]
     if not trials:
         pytest.skip("../shared/data/camargo_gt21 not present")
     rec = read_camargo(trials[0])  # test_camargo's larger wearer: range of motion x 1.3, contacts +50 ms
-    big = dataclasses.replace(rec, thigh_left_deg=4.25 + 1.3 * (rec.thigh_left_deg - 4.25),
-                              thigh_right_deg=7.30 + 1.3 * (rec.thigh_right_deg - 7.30))
+    big = larger_wearer(rec, 1.3, 4.25, 7.30)
     trs = _assert_same(_rows(faults.shift_contacts(big, 0.05)), Detector.from_yaml(), CDetector(lib), "kinematic")
     assert trs == []
 
@@ -575,17 +572,14 @@ def test_a_dead_insoles_noisy_swing_start_is_the_same(lib):
 
 @pytest.mark.parametrize("sa_other", (5000.0, 60.0, 0.0))
 def test_a_level_swing_peak_with_the_other_foot_off_is_the_same(tmp_path, sa_other):
-    import dataclasses
-
-    from conftest import camargo_trials
+    from conftest import camargo_trials, larger_wearer
     from transition_detector.camargo import read_camargo
 
     trials = [p for p in camargo_trials() if "cw_fast" in str(p) and "ccw" not in str(p)]
     if not trials:
         pytest.skip("../shared/data/camargo_gt21 not present")
     rec = read_camargo(trials[0])
-    big = dataclasses.replace(rec, thigh_left_deg=5.0 + 1.3 * (rec.thigh_left_deg - 5.0),
-                              thigh_right_deg=5.0 + 1.3 * (rec.thigh_right_deg - 5.0))
+    big = larger_wearer(rec, 1.3, 5.0, 5.0)
     from transition_detector.export_c import generate
 
     cfg = load_config(None, {"ascent_other_max_dps": sa_other})

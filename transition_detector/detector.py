@@ -231,7 +231,7 @@ class _Leg:
         self.dead = True
         self.mhf_done = False
         self.fast = False
-        self.smax = self.smin = self.tf
+        self.smax = self.sstart = self.tf
 
     def unseen_since(self, t: float) -> bool:
         """Whether this foot's heel strikes may have gone unseen since ``t``: its insole is dead, or read again
@@ -306,19 +306,20 @@ class _Leg:
 
     def _dead_step(self, t: float, tf: float, v: float) -> int:
         """No usable load: the MHF from the thigh alone (a new swing once it extends again), no HS.  As with a
-        live insole, the peak must stand ``_MHF_MIN_RISE_DEG`` above the lowest angle before the flexion: encoder
+        live insole, the peak must stand ``_MHF_MIN_RISE_DEG`` above the lowest angle before the flexion (``sstart``,
+        where this swing began; with no stance seen, the swing's start is all there is to measure from): encoder
         noise of 0.3 deg at the turn from stance to swing gave a "peak" at the swing's first sample (ICF-1 -0.3 deg
         in an ascent: SA->W mid-flight, then W->SA at the next swing; helper probe's independent stairs, an insole
         dead: 21-23 false in 20 recordings)."""
         if not self.mhf_done:
             if tf > self.smax or (v < 0.0 and not self.fast):  # follow the extension down to the swing's start
                 self.smax = tf
-            if not self.fast and tf < self.smin:
-                self.smin = tf
+            if not self.fast and tf < self.sstart:
+                self.sstart = tf
             if v > self._vmin:
                 self.fast = True
             elif v <= 0.0 and self.fast:
-                if self.smax - self.smin < _MHF_MIN_RISE_DEG:
+                if self.smax - self.sstart < _MHF_MIN_RISE_DEG:
                     self.fast = False  # a wobble as the swing begins, not its peak: wait for that
                     return 0
                 self.mhf_done = True
@@ -327,7 +328,7 @@ class _Leg:
         elif v < -self._vmin:
             self.mhf_done = False
             self.fast = False
-            self.smax = self.smin = tf
+            self.smax = self.sstart = tf
             self.t_swing = t
         return 0
 
@@ -816,9 +817,9 @@ class Detector:
         inv_dt = 1.0 / dt
         evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
         evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
-        a = dt / (_STILL_TAU_S + dt)
-        left.vs += a * (left.v - left.vs)
-        right.vs += a * (right.v - right.vs)
+        aq = dt / (_STILL_TAU_S + dt)
+        left.vs += aq * (left.v - left.vs)
+        right.vs += aq * (right.v - right.vs)
         if self._held:  # held readings: the filters settle, but a "peak" where the thigh froze is no gait event,
             evl = evr = 0  # nor is the stillness a standing
             self._quiet_since = _INF
@@ -1345,12 +1346,13 @@ class Detector:
                     if not g(self._feature(leg, f)):
                         break
                 else:
-                    if bit == _MHF and target is Mode.WALK and self._mode is Mode.STAIR_ASCENT and not leg.dead \
+                    if bit == _MHF and target is Mode.WALK and self._mode is Mode.STAIR_ASCENT \
                             and leg.theta_mhf - leg.sstart < _MHF_MIN_RISE_DEG:
                         # a "peak" in the swing's first degrees is no swing's: a stair foot leaves with its thigh
                         # already flexing, and 1 deg of encoder noise there read ICF-1 3-6 deg (SA->W mid-flight,
                         # then W->SA at the next swing; helper probe).  A descent swing may rise only a few degrees
-                        # above its toe-off, so the event itself keeps the stance's lowest angle as its reference
+                        # above its toe-off, so a live leg's event itself keeps the stance's lowest angle as its
+                        # reference (a dead leg's thigh-only peak already needs this rise)
                         continue
                     if target is Mode.STAIR_ASCENT and bit == _MHF and self._sa_other != _INF:
                         o = self._right if leg is self._left else self._left

@@ -204,7 +204,7 @@ def _decide_cases(rules: dict) -> str:
             if spec.target is Mode.STAIR_ASCENT and spec.event is EventKind.MHF:  # (Detector._decide)
                 cond.append("td_other_supports(s, g)")
             if m is Mode.STAIR_ASCENT and spec.target is Mode.WALK and spec.event is EventKind.MHF:
-                cond.append("(g->dead || !(g->theta_mhf - g->sstart < TD_MHF_MIN_RISE_DEG))")
+                cond.append("!(g->theta_mhf - g->sstart < TD_MHF_MIN_RISE_DEG)")
             for f, ivs, live in gates:  # (Detector._at_most_live: the descent exit's band, both insoles live)
                 both = "s->left.dead || s->right.dead || " if live else ""
                 cond.append("(" + both + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")")
@@ -655,7 +655,7 @@ static void leg_die(td_leg *g) {
     g->dead = 1;
     g->mhf_done = 0;
     g->fast = 0;
-    g->smax = g->smin = g->tf;
+    g->smax = g->sstart = g->tf;
 }
 
 /* _Leg.unseen_since: this foot's heel strikes may have gone unseen since t (insole dead, or read again after t) */
@@ -691,12 +691,12 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         if (!g->mhf_done) {
             if (tf > g->smax || (v < 0.0 && !g->fast)) /* follow the extension down to the swing's start */
                 g->smax = tf;
-            if (!g->fast && tf < g->smin)
-                g->smin = tf;
+            if (!g->fast && tf < g->sstart)
+                g->sstart = tf;
             if (v > P_VMIN) {
                 g->fast = 1;
             } else if (v <= 0.0 && g->fast) {
-                if (g->smax - g->smin < TD_MHF_MIN_RISE_DEG) {
+                if (g->smax - g->sstart < TD_MHF_MIN_RISE_DEG) {
                     g->fast = 0; /* a wobble as the swing begins, not its peak: wait for that */
                 } else {
                     ev = TD_MHF;
@@ -707,7 +707,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         } else if (v < -P_VMIN) {
             g->mhf_done = 0;
             g->fast = 0;
-            g->smax = g->smin = tf;
+            g->smax = g->sstart = tf;
             g->t_swing = t;
         }
     } else if (g->contact) {
@@ -1430,7 +1430,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
     int ok, fine, evl, evr, lc, rc, bad_l, bad_r, ended, keep;
-    double dt, lim, typ, a, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
+    double dt, lim, typ, a, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && P_NEG_TOL <= ll &&
@@ -1537,9 +1537,9 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     inv_dt = 1.0 / dt;
     evl = leg_step(L, t, thl, ll, a, inv_dt);
     evr = leg_step(R, t, thr, lr, a, inv_dt);
-    a = dt / (TD_STILL_TAU_S + dt); /* stillness is judged on the velocity low-passed once more */
-    L->vs += a * (L->v - L->vs);
-    R->vs += a * (R->v - R->vs);
+    aq = dt / (TD_STILL_TAU_S + dt); /* stillness is judged on the velocity low-passed once more */
+    L->vs += aq * (L->v - L->vs);
+    R->vs += aq * (R->v - R->vs);
     if (s->held) { /* held readings: no gait event, no standing */
         evl = evr = 0;
         s->quiet_since = INFINITY;
