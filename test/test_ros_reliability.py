@@ -215,6 +215,37 @@ def test_the_stop_signal_landing_inside_rclpys_cpp_is_a_clean_stop_and_a_real_er
     assert bug.returncode == 1 and "a real bug" in bug.stderr, bug.stderr
 
 
+_SIGNAL_IN_RCLPY = """
+import signal, sys
+from rclpy.task import Future
+from transition_detector.nodes import common
+
+frames = []
+fut = Future()
+fut.add_done_callback(lambda f: frames.append(sys._getframe(1)))
+fut.set_result(None)  # no executor: rclpy's Future calls the callback itself
+inside = frames[0]
+assert inside.f_code.co_filename.endswith("task.py"), inside.f_code.co_filename
+assert common._inside_rclpy(inside)
+assert not common._inside_rclpy(sys._getframe())
+common._stop_once(signal.SIGINT, inside)  # the signal landing inside rclpy: nothing raised there
+assert common._STOP_SIGNALLED.is_set()
+assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN and signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+print("went on")
+"""
+
+
+def test_the_stop_signal_landing_inside_rclpys_python_raises_nothing_there():
+    """CI saw the bridge print "Exception ignored in Future.__del__ ... 'Task' object has no attribute
+    '_exception'" at SIGINT: the handler's KeyboardInterrupt had interrupted an executor's Task half way
+    through Future.__init__.  Inside rclpy's Python code the handler now only marks the stop (rclpy's own
+    handler shuts the context down, which ends the node's loop); in the node's own code it still raises."""
+    env = ros_env(27)
+    run = subprocess.run([sys.executable, "-c", _SIGNAL_IN_RCLPY], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 0 and "went on" in run.stdout, run.stdout + run.stderr
+
+
 def test_a_4x_replay_waits_for_its_subscriber(tmp_path):
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
 

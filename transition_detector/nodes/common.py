@@ -283,11 +283,31 @@ def spin_until_shutdown(executor) -> int:
 _STOP_SIGNALLED = threading.Event()
 
 
+_RCLPY_DIR = os.path.dirname(rclpy.__file__) + os.sep
+_STDLIB_DIR = os.path.dirname(threading.__file__) + os.sep
+
+
+def _inside_rclpy(frame) -> bool:
+    """True if the innermost frame that is not the standard library's is rclpy's own Python code."""
+    while frame is not None and frame.f_code.co_filename.startswith(_STDLIB_DIR):
+        frame = frame.f_back
+    return frame is not None and frame.f_code.co_filename.startswith(_RCLPY_DIR)
+
+
 def _stop_once(signum, frame) -> None:
+    """The nodes' SIGINT/SIGTERM handler: ignore any later signal, and stop the node.
+
+    The stop is a ``KeyboardInterrupt`` raised where the node's own code runs.  Landing inside rclpy's
+    Python code it could leave an object half built (CI saw a ``Task`` interrupted inside
+    ``Future.__init__`` print "Exception ignored in Future.__del__ ... no attribute '_exception'") or an
+    executor's state half changed, so there it raises nothing: rclpy's own signal handler has woken the
+    executors and shuts the context down, which ends every loop of the nodes (they check ``rclpy.ok()``,
+    or ``spin_once`` raises ``ExternalShutdownException``) within one of their waits."""
     _STOP_SIGNALLED.set()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
-    raise KeyboardInterrupt
+    if not _inside_rclpy(frame):
+        raise KeyboardInterrupt
 
 
 def run_node(name: str, make: Callable[[], Any], body: Callable[[Any], int | None], args=None,
