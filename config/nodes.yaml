@@ -109,7 +109,7 @@ transition_detector:
     standing_tau_s: 2.0
     # 1: quiet standing (as for standing_hold_s) in stair ascent or descent returns the mode to walk (beyond the paper: bounds a false or late stair mode to the next stop); 0: off [flag]
     standing_ends_stairs: true
-    # loads down to minus this are sensor offset and read as 0; lower is rejected [N]
+    # negative loads are read as 0; below minus this they also name the insole's zero offset (fault insole_<leg>_negative) [N]
     load_negative_tolerance_n: 5.0
     # 1: after a transition, a gait event decides again only if its swing began after that transition (one step in the new mode: no SA->W and W->SD on the same step off the top stair); 0: off [flag]
     one_step_rule: true

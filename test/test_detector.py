@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -72,18 +73,38 @@ def test_bad_samples_are_counted_not_raised():
     assert det.update(t + 0.005, 5.0, math.inf, 350.0, 350.0) is None
     assert det.update(t + 0.005, 200.0, 5.0, 350.0, 350.0) is None
     assert det.update(t + 0.005, 5.0, -181.0, 350.0, 350.0) is None
-    assert det.update(t + 0.005, 5.0, 5.0, -50.0, 350.0) is None
     assert det.update(t + 0.005, 5.0, 5.0, 350.0, math.inf) is None
     assert det.update(t, 5.0, 5.0, 350.0, 350.0) is None  # repeated stamp
     assert det.update(t - 1.0, 5.0, 5.0, 350.0, 350.0) is None  # backwards past max_gap_s: a clock fault
     assert det.update(math.nan, 5.0, 5.0, 350.0, 350.0) is None
     assert det.update(None, 5.0, 5.0, 350.0, 350.0) is None
     assert det.update(t + 0.005, "5", 5.0, 350.0, 350.0) is None
-    assert det.rejected == {"not_finite": 4, "not_numeric": 2, "angle_range": 2, "load_negative": 1,
-                            "time_not_increasing": 1, "time_jump": 1, "spike": 0, "zero_filled": 0}
+    assert det.rejected == {"not_finite": 4, "not_numeric": 2, "angle_range": 2, "time_not_increasing": 1,
+                            "time_jump": 1, "spike": 0, "zero_filled": 0}
     assert det.samples == before
     det.update(t + 0.005, 5.0, 5.0, -3.0, 350.0)  # small offset: accepted as 0 N
-    assert det.samples == before + 1
+    assert det.samples == before + 1 and det.fault_counts["insole_left_negative"] == 0
+    det.update(t + 0.010, 5.0, 5.0, 350.0, -50.0)  # far below zero: still a sample, and the insole is named
+    assert det.samples == before + 2 and sum(det.rejected.values()) == 10
+    assert det.fault_counts["insole_right_negative"] == 1 and "insole_right_negative" in det.active_faults
+
+
+def test_an_insole_reading_30_n_below_zero_loses_no_sample_and_no_transition():
+    """A cell whose zero sits 30 N high reads about -30 N in every swing.  Those samples were dropped as
+    "load_negative" (30 % of a walk), every swing became a gap, and synthetic subjects lost their stair
+    transitions (helper-31's probe: 20 false and 22 missed in 20 subjects); read as 0 N they are a swing."""
+    from transition_detector.evaluation import replay
+    from transition_detector.synth import Subject, simulate
+
+    rec = simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2", Subject(name="neg"),
+                   seed=3)
+    bad = dataclasses.replace(rec, load_left_n=rec.load_left_n - 30.0)
+    clean, det = replay(rec, Detector.from_yaml()), Detector.from_yaml()
+    off = replay(bad, det)
+    assert sum(det.rejected.values()) == 0 and det.fault_counts["insole_left_negative"] > 0
+    assert [t.name for t in off.transitions] == [t.name for t in clean.transitions]
+    assert len(clean.transitions) == 4
+    assert max(abs(a.t_s - b.t_s) for a, b in zip(off.transitions, clean.transitions)) < 0.05
 
 
 def test_gap_makes_mode_stale_until_resynced():

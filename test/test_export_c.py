@@ -251,7 +251,7 @@ def _hostile(rec, seed: int) -> list:
         elif u < 0.008:
             out.append([t, 200.0, b, ll, lr])
         elif u < 0.010:
-            out.append([t, a, b, -10.0, lr])
+            out.append([t, a, b, -10.0, lr] if u < 0.009 else [t, a, b, ll, -40.0])  # a zero offset: read as 0 N
         elif u < 0.012:
             ll = -3.0  # sensor offset: read as 0 N
         elif u < 0.014:
@@ -301,6 +301,7 @@ def test_bad_samples_clock_jumps_gaps_and_spikes_are_handled_the_same(lib, demo,
     # the stream did reach every path that C can receive (a ctypes double is always a number)
     assert all(v > 0 for k, v in det.rejected.items() if k != "not_numeric"), det.rejected
     assert det.fault_counts["clock_jump"] > 0 and det.gaps > 0
+    assert det.fault_counts["insole_left_negative"] > 0 and det.fault_counts["insole_right_negative"] > 0
 
 
 def test_adaptation_halving_its_sorted_lists_is_the_same(lib, monkeypatch):

@@ -113,7 +113,8 @@ PARAMETERS: dict[str, ParamSpec] = {
         "(beyond the paper: bounds a false or late stair mode to the next stop); 0: off",
     ),
     "load_negative_tolerance_n": ParamSpec(
-        5.0, 0.0, 100.0, "N", "loads down to minus this are sensor offset and read as 0; lower is rejected"
+        5.0, 0.0, 100.0, "N", "negative loads are read as 0; below minus this they also name the insole's zero offset "
+        "(fault insole_<leg>_negative)"
     ),
     # -- beyond the paper: robustness on real wearers (docs/DESIGN.md, "Real wearers") --
     "one_step_rule": ParamSpec(

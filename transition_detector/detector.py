@@ -154,12 +154,14 @@ _SPIKE_NOISE_DEG = 2.0
 _LEVEL_CONTRA_DEG = -6.0  # adaptation learns from steps whose other thigh trails at least this far behind
 
 #: Reasons a sample is rejected, the keys of :attr:`Detector.rejected`.
-REJECT_REASONS = ("not_finite", "not_numeric", "angle_range", "load_negative", "time_not_increasing",
-                  "time_jump", "spike", "zero_filled")
+REJECT_REASONS = ("not_finite", "not_numeric", "angle_range", "time_not_increasing", "time_jump", "spike",
+                  "zero_filled")
 
-#: Sensor faults counted in :attr:`Detector.fault_counts` (insole faults are
-#: reported per leg in :attr:`Detector.active_faults`).
-FAULTS = ("encoder_left_spike", "encoder_right_spike", "dropout", "clock_jump")
+#: Sensor faults counted in :attr:`Detector.fault_counts` (the stuck and zero insole faults are
+#: reported per leg in :attr:`Detector.active_faults`).  ``insole_<leg>_negative`` counts the samples whose load
+#: read below ``-load_negative_tolerance_n``: an insole whose zero sits too high, read as 0 N, not dropped.
+FAULTS = ("encoder_left_spike", "encoder_right_spike", "dropout", "clock_jump", "insole_left_negative",
+          "insole_right_negative")
 
 EventSink = Callable[[float, str, EventKind, float, dict], None]
 
@@ -720,13 +722,15 @@ class Detector:
         """Process one sample; return the transition it causes, if any.
 
         Never raises on bad data: a sample with a non-number or non-finite value, an angle beyond
-        +-180 deg, a load below ``-load_negative_tolerance_n``, a stamp not after the previous one (or a
-        clock jump) or an encoder spike is dropped and counted in :attr:`rejected`.
+        +-180 deg, a stamp not after the previous one (or a clock jump) or an encoder spike is dropped and
+        counted in :attr:`rejected`.  A negative load is read as 0 N; below ``-load_negative_tolerance_n`` it
+        also counts as the fault ``insole_<leg>_negative``: the insole's zero is off, and the sample's thighs
+        and other foot are still good (dropping it lost every swing of a cell reading -30 N).
         """
         ll, lr = load_left_n, load_right_n
         try:
             ok = (-180.0 <= thigh_left_deg <= 180.0 and -180.0 <= thigh_right_deg <= 180.0
-                  and self._neg_tol <= ll < _INF and self._neg_tol <= lr < _INF)
+                  and -_INF < ll < _INF and -_INF < lr < _INF)
             dt = t_s - self._t
             fine = 1e-6 <= dt <= self._max_jump and t_s < _INF
         except (TypeError, ValueError):
@@ -774,8 +778,12 @@ class Detector:
                 return None
             dt = _INF  # a confirmed clock jump: restart as after a gap
         if ll < 0.0:
+            if ll < self._neg_tol:
+                self._fault("insole_left_negative", t_s)
             ll = 0.0
         if lr < 0.0:
+            if lr < self._neg_tol:
+                self._fault("insole_right_negative", t_s)
             lr = 0.0
         left, right = self._left, self._right
         if dt > self._max_gap:
@@ -1577,10 +1585,8 @@ class Detector:
         values = (thl, thr, ll, lr)
         if not all(_finite(v) for v in values):
             self.rejected["not_finite"] += 1
-        elif not (-180.0 <= thl <= 180.0 and -180.0 <= thr <= 180.0):
-            self.rejected["angle_range"] += 1
         else:
-            self.rejected["load_negative"] += 1
+            self.rejected["angle_range"] += 1
 
 
 def _at_most(hi: float):

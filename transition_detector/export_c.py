@@ -340,8 +340,8 @@ class CDetector:
         return bool(self.lib.td_stale(self.state))
 
     def counters(self) -> list[int]:
-        """samples, gaps, transitions, decisions, then the 8 rejects and the 4 fault counts."""
-        out = (self._C.c_longlong * 16)()
+        """samples, gaps, transitions, decisions, then the 7 rejects and the 6 fault counts."""
+        out = (self._C.c_longlong * 17)()
         self.lib.td_counters(self.state, out)
         return list(out)
 
@@ -473,12 +473,12 @@ enum { TD_LEFT = 0, TD_RIGHT = 1, TD_BOTH = 2 };
 enum { TD_F_ICF1 = 0, TD_F_ICF2 = 1, TD_F_ICF3 = 2, TD_F_CONTRA_HS = 3, TD_F_HS_ANGLE = 4,
        TD_F_POSTURE = 5, TD_F_STANDING_S = 6, TD_F_TO_ANGLE = 7, TD_F_FOOT_LOAD = 8, TD_F_STANCE_MIN = 9 };
 /* reasons a sample is rejected (Detector.rejected), indices of td_state.rejected */
-enum { TD_R_NOT_FINITE = 0, TD_R_NOT_NUMERIC = 1, TD_R_ANGLE_RANGE = 2, TD_R_LOAD_NEGATIVE = 3,
-       TD_R_TIME_NOT_INCREASING = 4, TD_R_TIME_JUMP = 5, TD_R_SPIKE = 6, TD_R_ZERO_FILLED = 7,
-       TD_N_REJECT = 8 };
+enum { TD_R_NOT_FINITE = 0, TD_R_NOT_NUMERIC = 1, TD_R_ANGLE_RANGE = 2, TD_R_TIME_NOT_INCREASING = 3,
+       TD_R_TIME_JUMP = 4, TD_R_SPIKE = 5, TD_R_ZERO_FILLED = 6, TD_N_REJECT = 7 };
 /* transient faults (Detector.fault_counts), indices of td_state.fault_counts / fault_t */
 enum { TD_FAULT_ENCODER_LEFT_SPIKE = 0, TD_FAULT_ENCODER_RIGHT_SPIKE = 1, TD_FAULT_DROPOUT = 2,
-       TD_FAULT_CLOCK_JUMP = 3, TD_N_FAULTS = 4 };
+       TD_FAULT_CLOCK_JUMP = 3, TD_FAULT_INSOLE_LEFT_NEGATIVE = 4, TD_FAULT_INSOLE_RIGHT_NEGATIVE = 5,
+       TD_N_FAULTS = 6 };
 
 #define TD_ADAPT_CAP 513 /* 2 * 256 + 1: the adaptation's lists are halved past 2 * 256 */
 
@@ -542,8 +542,8 @@ int td_stale(const td_state *s);
 /* Force the mode (a supervisor's override); history is kept. */
 void td_set_mode(td_state *s, int mode);
 size_t td_state_size(void);
-/* samples, gaps, transitions, decisions, rejected[8], fault_counts[4] */
-void td_counters(const td_state *s, long long out[16]);
+/* samples, gaps, transitions, decisions, rejected[7], fault_counts[6] */
+void td_counters(const td_state *s, long long out[17]);
 /* standing left/right, seated left/right (NaN until seated still), adaptation scale */
 void td_learnt(const td_state *s, double out[5]);
 /* Feed n samples; mode_out/stale_out (n each) and tr_index/tr_out (max_tr each) may be NULL.
@@ -1350,10 +1350,8 @@ static int td_finite(double x) { return -INFINITY < x && x < INFINITY; }
 static void td_reject(td_state *s, double thl, double thr, double ll, double lr) {
     if (!(td_finite(thl) && td_finite(thr) && td_finite(ll) && td_finite(lr)))
         s->rejected[TD_R_NOT_FINITE]++;
-    else if (!(-180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0))
-        s->rejected[TD_R_ANGLE_RANGE]++;
     else
-        s->rejected[TD_R_LOAD_NEGATIVE]++;
+        s->rejected[TD_R_ANGLE_RANGE]++;
 }
 
 /* -- API ------------------------------------------------------------------------- */
@@ -1433,8 +1431,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     double dt, lim, typ, a, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
     if (!out)
         out = &dummy;
-    ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && P_NEG_TOL <= ll &&
-         ll < INFINITY && P_NEG_TOL <= lr && lr < INFINITY;
+    ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && td_finite(ll) && td_finite(lr);
     dt = t - s->t;
     fine = 1e-6 <= dt && dt <= P_MAX_JUMP && t < INFINITY;
     if (!ok) {
@@ -1475,10 +1472,16 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
             return 0;
         dt = INFINITY; /* a confirmed clock jump: restart as after a gap */
     }
-    if (ll < 0.0)
+    if (ll < 0.0) { /* read as 0 N; below the tolerance the insole's zero is off */
+        if (ll < P_NEG_TOL)
+            td_fault(s, TD_FAULT_INSOLE_LEFT_NEGATIVE, t);
         ll = 0.0;
-    if (lr < 0.0)
+    }
+    if (lr < 0.0) {
+        if (lr < P_NEG_TOL)
+            td_fault(s, TD_FAULT_INSOLE_RIGHT_NEGATIVE, t);
         lr = 0.0;
+    }
     if (dt > P_MAX_GAP) {
         s->samples++;
         if (s->t != -INFINITY) {
@@ -1673,7 +1676,7 @@ void td_set_mode(td_state *s, int mode) {
 
 size_t td_state_size(void) { return sizeof(td_state); }
 
-void td_counters(const td_state *s, long long out[16]) {
+void td_counters(const td_state *s, long long out[17]) {
     int i;
     out[0] = s->samples;
     out[1] = s->gaps;
