@@ -131,6 +131,8 @@ transition_detector:
     sit_max_split_deg: 20.0
     # a sit crossing faster than this is not a sit-down or stand-up (a swing crosses at 300+ deg/s) [deg/s]
     sit_max_rate_dps: 250.0
+    # sit-down event before the sit boundary: both thighs flexed this far above the standing angles learnt (standing_reference), together and both flexing, feet planted for sit_min_double_support_s (0: off, only the boundary crossing) [deg]
+    sit_onset_deg: 15.0
     # stand-up event: the thigh falls this far below the wearer's seated angle, learnt while seated (0: off, only the sit boundary crossing) [deg]
     stand_rise_deg: 8.0
     # time constant of the seated-angle estimate [s]

@@ -1,5 +1,5 @@
-import dataclasses
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -98,7 +98,7 @@ def test_an_insole_reading_30_n_below_zero_loses_no_sample_and_no_transition():
 
     rec = simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2", Subject(name="neg"),
                    seed=3)
-    bad = dataclasses.replace(rec, load_left_n=rec.load_left_n - 30.0)
+    bad = replace(rec, load_left_n=rec.load_left_n - 30.0)
     clean, det = replay(rec, Detector.from_yaml()), Detector.from_yaml()
     off = replay(bad, det)
     assert sum(det.rejected.values()) == 0 and det.fault_counts["insole_left_negative"] > 0
@@ -383,6 +383,29 @@ def test_stand_up_fires_early_in_the_rise_and_sit_down_during_the_descent():
     assert len(stand) >= 12 and len(sit) >= 12
     assert np.median(stand) <= 0.5 and max(stand) <= 0.8
     assert min(sit) > 0.0 and max(sit) <= 1.5  # after the movement starts, before it ends
+
+
+def test_a_sit_down_is_read_at_its_onset_above_the_learnt_standing_angles():
+    """``sit_onset_deg``: both thighs 15 deg above the standing angles learnt, together and flexing, both feet
+    planted for ``sit_min_double_support_s``, is a sit-down under way; the sit boundary (35 deg) is only reached
+    half-way down.  Without a standing seen (the 5 deg default reference) only the boundary decides."""
+    rec = simulate("stand:3,sit:4,stand:2", Subject(name="o", rate_hz=200.0), seed=5)
+    onset = replay(rec, Detector.from_yaml()).transitions
+    boundary = replay(rec, Detector.from_yaml(sit_onset_deg=0.0)).transitions
+    assert [t.name for t in onset] == [t.name for t in boundary] == ["walk_to_sit", "sit_to_walk"]
+    i = int(np.searchsorted(rec.t_s, onset[0].t_s))
+    j = int(np.searchsorted(rec.t_s, boundary[0].t_s))
+    assert max(rec.thigh_left_deg[i], rec.thigh_right_deg[i]) < 30.0 <= min(rec.thigh_left_deg[j],
+                                                                            rec.thigh_right_deg[j])
+    begins = rec.t_s[int(np.argmax(rec.mode == int(Mode.SIT)))]
+    assert 0.0 < onset[0].t_s - begins < boundary[0].t_s - begins - 0.1
+    assert onset[1].t_s == boundary[1].t_s  # the stand-up is not changed
+    # no quiet standing before the sit-down (the recording starts in its first second): the boundary decides
+    late = rec.t_s >= rec.t_s[0] + 2.8
+    cut = replace(rec, t_s=rec.t_s[late], thigh_left_deg=rec.thigh_left_deg[late],
+                  thigh_right_deg=rec.thigh_right_deg[late], load_left_n=rec.load_left_n[late],
+                  load_right_n=rec.load_right_n[late], mode=rec.mode[late])
+    assert replay(cut, Detector.from_yaml()).transitions[0].t_s == boundary[0].t_s
 
 
 def test_a_fast_swing_with_both_insoles_loaded_is_not_a_sit_down():
@@ -973,10 +996,10 @@ def test_an_insole_that_reads_again_mid_stance_gives_no_heel_strike():
 #: leg and feature that decided it.  A change in any filter, event or rule moves one of them: update this
 #: only with a reason (docs/RESULTS.md), as the golden bag (make bags).
 DEMO_TRANSITIONS = [
-    (537, "walk_to_sit", "left", "icf3"), (1580, "sit_to_walk", "left", "icf3"),
+    (510, "walk_to_sit", "right", "icf3"), (1580, "sit_to_walk", "left", "icf3"),
     (2555, "walk_to_stair_ascent", "left", "icf1"), (3478, "stair_ascent_to_walk", "right", "contra_hs"),
     (6116, "walk_to_stair_descent", "left", "icf2"), (6893, "stair_descent_to_walk", "right", "contra_hs"),
-    (8422, "walk_to_sit", "left", "icf3"), (9290, "sit_to_walk", "left", "icf3"),
+    (8387, "walk_to_sit", "right", "icf3"), (9290, "sit_to_walk", "left", "icf3"),
 ]
 
 

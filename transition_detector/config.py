@@ -184,6 +184,12 @@ PARAMETERS: dict[str, ParamSpec] = {
         250.0, 10.0, 5000.0, "deg/s",
         "a sit crossing faster than this is not a sit-down or stand-up (a swing crosses at 300+ deg/s)",
     ),
+    "sit_onset_deg": ParamSpec(
+        15.0, 0.0, 90.0, "deg",
+        "sit-down event before the sit boundary: both thighs flexed this far above the standing angles learnt "
+        "(standing_reference), together and both flexing, feet planted for sit_min_double_support_s (0: off, "
+        "only the boundary crossing)",
+    ),
     "stand_rise_deg": ParamSpec(
         8.0, 0.0, 40.0, "deg",
         "stand-up event: the thigh falls this far below the wearer's seated angle, learnt while seated "
@@ -288,6 +294,7 @@ class EventConfig:
     stair_hysteresis_deg: float = PARAMETERS["stair_hysteresis_deg"].default
     sit_max_split_deg: float = PARAMETERS["sit_max_split_deg"].default
     sit_max_rate_dps: float = PARAMETERS["sit_max_rate_dps"].default
+    sit_onset_deg: float = PARAMETERS["sit_onset_deg"].default
     stand_rise_deg: float = PARAMETERS["stand_rise_deg"].default
     seated_tau_s: float = PARAMETERS["seated_tau_s"].default
     posture_mode: float = PARAMETERS["posture_mode"].default

@@ -23,7 +23,9 @@ Per leg (:class:`_Leg`), from the thigh angle and that foot's load:
 * **CROSS** is the filtered angle crossing ``sit_boundary_deg`` (Schmitt
   trigger of ``sit_hysteresis_deg``), counted only while both feet are in
   contact, and both for at least ``sit_min_double_support_s``, so walking
-  swings and double supports cannot trigger it;
+  swings and double supports cannot trigger it; in walk, both thighs rising
+  ``sit_onset_deg`` above their learnt standing angles under the same gates
+  (and both flexing) is a sit-down's CROSS too, before the boundary;
 * with ``standing_reference`` on, each thigh's quiet-standing angle is learnt
   online and ICF-1 is the peak flexion above it, which removes joint-zero
   (homing) offsets of the orthosis.
@@ -54,6 +56,7 @@ _INF = math.inf
 _STAIRS = (Mode.STAIR_ASCENT, Mode.STAIR_DESCENT)
 
 _RISE = 8  # internal: the thigh left the learnt seated angle (becomes a CROSS after gating)
+_SINK = 32  # internal: the thigh flexed sit_onset_deg above its standing angle (a sit-down's CROSS after gating)
 _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a stance)
 #: A stamp this far before the previous one is a clock step (``clock_jump``), not a late sample
 #: (``time_not_increasing``); fixed, so that bridging longer gaps (``max_gap_s``) leaves it alone.
@@ -174,7 +177,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
-        "seat_load",
+        "seat_load", "sink_armed", "_onset",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -187,6 +190,7 @@ class _Leg:
         self._b = cfg.sit_boundary_deg
         self._h = cfg.sit_hysteresis_deg
         self._rise = cfg.stand_rise_deg
+        self._onset = cfg.sit_onset_deg
         self._tol = cfg.fault_load_tol_n
         self.ref = cfg.standing_default_deg if cfg.standing_reference else 0.0
         self.seat = math.nan
@@ -214,6 +218,7 @@ class _Leg:
         self.up_armed = theta < self._b - self._h
         self.down_armed = theta > self._b + self._h
         self.rise_armed = False
+        self.sink_armed = False  # armed once the thigh stands below half sit_onset_deg above its standing angle
         self.anchor = load
         self.t_anchor = t
         self.stance_moved = False  # this stance's load moved between two loaded readings (no contact switch's)
@@ -373,6 +378,13 @@ class _Leg:
                 ev |= _RISE
         elif tf >= self.seat - 0.5 * self._rise:  # False while the seat is unknown (NaN)
             self.rise_armed = self._rise > 0.0
+        # sitting down: the thigh flexes sit_onset_deg above its standing angle
+        if self.sink_armed:
+            if tf >= self.ref + self._onset:
+                self.sink_armed = False
+                ev |= _SINK
+        elif tf <= self.ref + 0.5 * self._onset:
+            self.sink_armed = self._onset > 0.0
         # insole liveness: the load must move while the thigh swings
         # (a swing flexes the thigh from its lowest point; a stance only extends it)
         # (an unloaded insole lives by a contact, so noise in swing or on a dead line is not life; a loaded one by a
@@ -918,7 +930,7 @@ class Detector:
         both feet's, N)."""
         left = self._left
         right = self._right
-        if (evl | evr) & (_CROSS | _RISE):
+        if (evl | evr) & (_CROSS | _RISE | _SINK):
             evl = self._gate_cross(t_s, evl, left, right, load)
             evr = self._gate_cross(t_s, evr, right, left, load)
         if (evl | evr) & (_HS | _TO) and self._airborne_other(t_s, evl, evr):
@@ -1097,11 +1109,16 @@ class Detector:
         uncrossing the legs does not).  A rise becomes a CROSS event."""
         cross = ev & _CROSS
         rise = ev & _RISE
-        ev &= ~(_CROSS | _RISE)
+        # (a sit-down's onset: above the standing angles this wearer stood at; the 5 deg default is no reference)
+        sink = ev & _SINK and self._mode is Mode.WALK and not self._ref_new and other.tf >= other.ref + other._onset
+        ev &= ~(_CROSS | _RISE | _SINK)
+        if not (cross or rise or sink):
+            return ev
         d = leg.tf - other.tf
         dead = leg.dead or other.dead
         # a thigh following the other one, already on the seat, down onto it (both feet really down: insoles live)
-        follows = 0.0 < leg.v <= self._sit_rate and other.tf >= other._b and other.v > -self._quiet_v and not dead
+        follows = not sink and 0.0 < leg.v <= self._sit_rate and other.tf >= other._b and other.v > -self._quiet_v \
+            and not dead
         # else both thighs together, moving the same way (a stair step moves them apart)
         if not follows and not (-self._split <= d <= self._split and -self._sit_rate <= leg.v <= self._sit_rate
                                 and leg.v * other.v > 0.0):
@@ -1113,7 +1130,7 @@ class Detector:
         if dead and leg.v > 0.0 and other.tf < other._b and (leg.v > _SIT_SPEED_RATIO * other.v + _SIT_SPEED_SLACK_DPS
                                      or other.v > _SIT_SPEED_RATIO * leg.v + _SIT_SPEED_SLACK_DPS):
             return ev
-        if cross and (leg.contact or leg.dead) and (other.contact or other.dead) and \
+        if (cross or sink) and (leg.contact or leg.dead) and (other.contact or other.dead) and \
                 t_s - max(-_INF if leg.dead else leg.t_change, -_INF if other.dead else other.t_change) >= self._sit_ds:
             # (both insoles dead: the thighs alone, together, the same way and slowly; refusing it read the sit-down
             # as a swing's flexion peak, W->SA at ICF-1 70 deg)
@@ -1228,7 +1245,9 @@ class Detector:
         failed first attempt that the thigh's rise took for a stand-up, and a wearer whose second thigh rose too
         late for the stand-up gate, had left the mode wrong until the next movement (helper probe)."""
         if self._mode is Mode.SIT:
-            if not (left.tf < left._b - left._h or right.tf < right._b - right._h):
+            q = self._quiet_v
+            if not (left.tf < left._b - left._h or right.tf < right._b - right._h) or left.vs > q or right.vs > q:
+                # (a thigh still flexing is a sit-down under way, read at its onset: sit_onset_deg)
                 self._upright_sit = _INF
                 return None
             if self._upright_sit == _INF:

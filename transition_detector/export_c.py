@@ -156,7 +156,7 @@ def _params(ev) -> str:
         ("FAULT_WIN", ev.fault_window_s), ("FAULT_RANGE", ev.fault_thigh_range_deg),
         ("ADAPT_ROM", ev.adapt_nominal_rom_deg), ("ADAPT_MIN", ev.adapt_min_scale), ("ADAPT_MARGIN", ev.adapt_margin),
         ("ON", ev.contact_on_n), ("OFF", ev.contact_off_n), ("MIN_SWING", ev.min_swing_s),
-        ("MIN_STANCE", ev.min_stance_s), ("VMIN", ev.mhf_min_velocity_dps), ("RISE", ev.stand_rise_deg),
+        ("MIN_STANCE", ev.min_stance_s), ("VMIN", ev.mhf_min_velocity_dps), ("RISE", ev.stand_rise_deg), ("ONSET", ev.sit_onset_deg),
         ("TOL", ev.fault_load_tol_n), ("CONFIRM", ev.descent_confirm_s), ("STAIR_HS", stair_hs), ("SA_OTHER", sa_other),
     ]
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
@@ -495,6 +495,7 @@ typedef struct {
     double tf, v, vs, t_change, t_swing, smax, smin, sstart, rom, theta_mhf, theta_hs, contra_hs;
     double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag, t_revive;
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
+    int sink_armed; /* armed below half P_ONSET above the standing angle */
     int stance_moved; /* this stance's load moved between two loaded readings */
     double lmax; /* the largest load read since the restart */
     double seat_load; /* this foot's load seated still (learnt each sitting), N */
@@ -571,6 +572,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_HS 2
 #define TD_CROSS 4
 #define TD_RISE 8 /* internal: the thigh left the learnt seated angle */
+#define TD_SINK 32 /* internal: the thigh flexed P_ONSET above its standing angle */
 #define TD_TO 16  /* internal: toe-off */
 #define TD_ADAPT_KEEP 256
 #define TD_SPIKE_PERSIST_S 0.05
@@ -637,6 +639,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->up_armed = theta < g->b - g->h;
     g->down_armed = theta > g->b + g->h;
     g->rise_armed = 0;
+    g->sink_armed = 0;
     g->anchor = load;
     g->t_anchor = t;
     g->stance_moved = 0;
@@ -790,6 +793,14 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         }
     } else if (tf >= g->seat - 0.5 * P_RISE) { /* false while the seat is unknown (NaN) */
         g->rise_armed = P_RISE > 0.0;
+    }
+    if (g->sink_armed) { /* sitting down: the thigh flexes P_ONSET above its standing angle */
+        if (tf >= g->ref + P_ONSET) {
+            g->sink_armed = 0;
+            ev |= TD_SINK;
+        }
+    } else if (tf <= g->ref + 0.5 * P_ONSET) {
+        g->sink_armed = P_ONSET > 0.0;
     }
     /* insole liveness: an unloaded insole lives by a contact, a loaded one by a change of P_TOL */
     if (load > g->lmax)
@@ -983,12 +994,15 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
 
 static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, const td_leg *o, double load) {
     int cross = ev & TD_CROSS, rise = ev & TD_RISE;
+    int sink = (ev & TD_SINK) && s->mode == TD_WALK && !s->ref_new && o->tf >= o->ref + P_ONSET;
     double d, a, b;
     int dead = g->dead || o->dead, follows;
-    ev &= ~(TD_CROSS | TD_RISE);
+    ev &= ~(TD_CROSS | TD_RISE | TD_SINK);
+    if (!(cross || rise || sink))
+        return ev;
     d = g->tf - o->tf;
     /* a thigh following the other one, already on the seat, down onto it (both insoles live); else together */
-    follows = 0.0 < g->v && g->v <= P_SIT_RATE && o->tf >= o->b && o->v > -P_QUIET_V && !dead;
+    follows = !sink && 0.0 < g->v && g->v <= P_SIT_RATE && o->tf >= o->b && o->v > -P_QUIET_V && !dead;
     if (!follows && !(-P_SPLIT <= d && d <= P_SPLIT && -P_SIT_RATE <= g->v && g->v <= P_SIT_RATE && g->v * o->v > 0.0))
         return ev;
     /* flexing beside a dead insole, the other thigh not yet on the seat: both alike (TD_SIT_SPEED_RATIO,
@@ -996,7 +1010,7 @@ static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, c
     if (dead && g->v > 0.0 && o->tf < o->b && (g->v > TD_SIT_SPEED_RATIO * o->v + TD_SIT_SPEED_SLACK_DPS
                                || o->v > TD_SIT_SPEED_RATIO * g->v + TD_SIT_SPEED_SLACK_DPS))
         return ev;
-    if (cross && (g->contact || g->dead) && (o->contact || o->dead)) {
+    if ((cross || sink) && (g->contact || g->dead) && (o->contact || o->dead)) {
         a = g->dead ? -INFINITY : g->t_change;
         b = o->dead ? -INFINITY : o->t_change;
         if (t - (b > a ? b : a) >= P_SIT_DS) /* Python max(a, b) */
@@ -1143,8 +1157,8 @@ static int td_posture_held(td_state *s, double t, double load, td_transition *ou
     td_leg *L = &s->left, *R = &s->right;
     double ws = s->w_seat, wt = s->w_stand, since;
     if (s->mode == TD_SIT) {
-        if (!(L->tf < L->b - L->h || R->tf < R->b - R->h)) {
-            s->upright_sit = INFINITY;
+        if (!(L->tf < L->b - L->h || R->tf < R->b - R->h) || L->vs > P_QUIET_V || R->vs > P_QUIET_V) {
+            s->upright_sit = INFINITY; /* (a thigh still flexing: a sit-down under way, read at its onset) */
             return 0;
         }
         if (s->upright_sit == INFINITY)
@@ -1617,7 +1631,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         return 1;
     if (!(evl || evr))
         return 0;
-    if ((evl | evr) & (TD_CROSS | TD_RISE)) {
+    if ((evl | evr) & (TD_CROSS | TD_RISE | TD_SINK)) {
         evl = td_gate_cross(s, t, evl, L, R, ll + lr);
         evr = td_gate_cross(s, t, evr, R, L, ll + lr);
     }

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 57918143622
+    nanoseconds: 57755876211
   files:
   - duration:
-      nanoseconds: 57918143622
-    message_count: 29972
+      nanoseconds: 57755876211
+    message_count: 29971
     path: part_0000.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797465494825552753
-  message_count: 29972
+      nanoseconds_since_epoch: 1797475227558615151
+  message_count: 29971
   relative_file_paths:
   - part_0000.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797465494825552753
+    nanoseconds_since_epoch: 1797475227558615151
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 9923
@@ -203,7 +203,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 168
+  - message_count: 167
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
