@@ -178,15 +178,26 @@ def _cli(*args, timeout=300):
 
 
 def _damaged_golden_copy(root):
-    """The golden bag (with its metadata.yaml) copied, its MCAP cut to 2/3 and one byte flipped at 1/3."""
+    """The golden bag (with its metadata.yaml) copied, its MCAP cut to 2/3 and, in the first chunk past 1/3,
+    the compressed data's first byte flipped (the zstd frame's magic number: a byte flipped inside the data may
+    still decompress, to other bytes, as the chunks carry no CRC)."""
     import shutil
+    import struct
     from pathlib import Path
 
     bag = root / "damaged"
     shutil.copytree(Path(__file__).resolve().parents[1] / "bags" / "demo", bag)
     f = bag / "part_0000" / "part_0000.mcap"
     data = bytearray(f.read_bytes())
-    data[len(data) // 3] ^= 0xFF
+    o = 8  # after the magic: records of opcode (1 byte), length (u64) and content
+    while True:
+        op, n = data[o], struct.unpack_from("<Q", data, o + 1)[0]
+        if op == 0x06 and o >= len(data) // 3:  # a chunk: start, end, uncompressed size (u64), crc (u32), ...
+            c = o + 9 + 8 * 3 + 4
+            c += 4 + struct.unpack_from("<I", data, c)[0] + 8  # ... compression (string), records' length (u64)
+            data[c] ^= 0xFF
+            break
+        o += 9 + n
     f.write_bytes(bytes(data[: len(data) * 2 // 3]))
     return bag
 

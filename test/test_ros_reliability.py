@@ -277,6 +277,12 @@ def test_a_4x_replay_waits_for_its_subscriber(tmp_path):
                 return v.get("finished") == "True"
 
             assert wait(ex, finished, budget=30), "the replay never finished"
+            # the last samples may still be on their way when the diagnostics say finished: take them too
+            # (CI once missed the replay's last 0.1 s)
+            n = -1
+            while n != len(got):
+                n = len(got)
+                wait(ex, lambda: len(got) > n, budget=0.5)
             v, _ = _values(diags, "transition_detector: sensor_bridge")
         out = stop(bridge)
     finally:
