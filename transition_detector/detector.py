@@ -656,8 +656,8 @@ class Detector:
 
     @property
     def active_faults(self) -> tuple[str, ...]:
-        """Sensor faults seen now (insoles) or within ``fault_hold_s`` (spikes,
-        dropouts, clock), e.g. ``("insole_left_stuck",)``."""
+        """Sensor faults seen now (stuck or zero insoles) or within ``fault_hold_s`` (spikes,
+        dropouts, clock, negative loads), e.g. ``("insole_left_stuck",)``."""
         t = self._t
         out = [name for name, seen in self._fault_t.items() if t - seen <= self._fault_hold]
         for leg in (self._left, self._right):
