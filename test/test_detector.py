@@ -89,6 +89,34 @@ def test_bad_samples_are_counted_not_raised():
     assert det.fault_counts["insole_right_negative"] == 1 and "insole_right_negative" in det.active_faults
 
 
+def test_single_noisy_insole_samples_over_contact_are_no_heel_strike():
+    """A heel strike needs two samples in a row at or over ``contact_on_n``, or one at twice it (a contact switch's
+    edge is taken at once).  With 15-20 N of white noise on the insoles a swing's lone sample over 40 N set
+    contact: before ``min_swing_s`` silently (the real heel strike then went unseen), after it as a heel strike
+    mid-swing (synthetic seed 1000, 20 subjects: 15 and 28 false, 15 and 54 missed; now 0 and 1, 0 and 1)."""
+    rec = simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2", Subject(name="n"), seed=3)
+    clean = replay(rec, Detector.from_yaml()).transitions
+    rng = np.random.default_rng(1)
+    noisy = replace(rec, load_left_n=rec.load_left_n + rng.normal(0.0, 18.0, len(rec)),
+                    load_right_n=rec.load_right_n + rng.normal(0.0, 18.0, len(rec)))
+    got = replay(noisy, Detector.from_yaml()).transitions
+    assert [t.name for t in got] == [t.name for t in clean] and len(clean) == 4
+    assert max(abs(a.t_s - b.t_s) for a, b in zip(got, clean)) < 0.05
+    # one lone sample over contact (and under twice it), mid-swing, on a clean recording: no event there
+    det, hs = Detector.from_yaml(), []
+    det.set_event_sink(lambda t, leg, kind, value, feats: hs.append((t, leg)) if kind.name == "HS" else None)
+    for row in rec.rows():
+        det.update(*row)
+    n_clean = len(hs)
+    i = np.flatnonzero((rec.load_left_n < 1.0) & (rec.t_s > 4.0))[20]  # in a left swing
+    spiked = replace(rec, load_left_n=np.where(np.arange(len(rec)) == i, 70.0, rec.load_left_n))
+    det.reset()
+    hs.clear()
+    for row in spiked.rows():
+        det.update(*row)
+    assert len(hs) == n_clean
+
+
 def test_an_insole_reading_30_n_below_zero_loses_no_sample_and_no_transition():
     """A cell whose zero sits 30 N high reads about -30 N in every swing.  Those samples were dropped as
     "load_negative" (30 % of a walk), every swing became a gap, and synthetic subjects lost their stair
@@ -997,8 +1025,8 @@ def test_an_insole_that_reads_again_mid_stance_gives_no_heel_strike():
 #: only with a reason (docs/RESULTS.md), as the golden bag (make bags).
 DEMO_TRANSITIONS = [
     (510, "walk_to_sit", "right", "icf3"), (1580, "sit_to_walk", "left", "icf3"),
-    (2555, "walk_to_stair_ascent", "left", "icf1"), (3478, "stair_ascent_to_walk", "right", "contra_hs"),
-    (6116, "walk_to_stair_descent", "left", "icf2"), (6893, "stair_descent_to_walk", "right", "contra_hs"),
+    (2555, "walk_to_stair_ascent", "left", "icf1"), (3479, "stair_ascent_to_walk", "right", "contra_hs"),
+    (6116, "walk_to_stair_descent", "left", "icf2"), (6894, "stair_descent_to_walk", "right", "contra_hs"),
     (8387, "walk_to_sit", "right", "icf3"), (9290, "sit_to_walk", "left", "icf3"),
 ]
 
@@ -1090,7 +1118,7 @@ def test_with_an_insole_dead_the_descent_ends_at_a_level_icf2_inside_the_hystere
     bad = faults.zero_insole(rec, "right", 37.093, 86.549)
     ends = [tr for tr in replay(bad, Detector.from_yaml()).transitions
             if tr.name == "stair_descent_to_walk" and 40.0 < tr.t_s < 48.0]
-    assert [(round(tr.t_s, 3), tr.feature) for tr in ends] == [(44.572, "icf2")], ends
+    assert [(round(tr.t_s, 3), tr.feature) for tr in ends] == [(44.574, "icf2")], ends
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -19,7 +19,8 @@ Per leg (:class:`_Leg`), from the thigh angle and that foot's load:
   insole) the peak is still the MHF: it is read in the stance that follows;
   with the insole dead, a swing's flexion is counted from the lowest angle of
   the extension before it;
-* **HS** is the foot load rising through ``contact_on_n`` after a swing;
+* **HS** is the foot load rising through ``contact_on_n`` after a swing, on two
+  samples in a row or on one at twice it (a lone noisy sample is no contact);
 * **CROSS** is the filtered angle crossing ``sit_boundary_deg`` (Schmitt
   trigger of ``sit_hysteresis_deg``), counted only while both feet are in
   contact, and both for at least ``sit_min_double_support_s``, so walking
@@ -55,6 +56,10 @@ _CROSS = int(EventKind.CROSS)
 _INF = math.inf
 _STAIRS = (Mode.STAIR_ASCENT, Mode.STAIR_DESCENT)
 
+#: A heel strike is a load at or over contact_on_n on two samples in a row, or on one at this many times it: with
+#: 15-20 N of noise a lone swing sample over 40 N set contact (synthetic seed 1000, 20 subjects: 15 / 28 false); a
+#: contact switch or a steep load (0 -> 360 N) is taken on its first sample, as before
+_CONTACT_CLEAR = 2.0
 _RISE = 8  # internal: the thigh left the learnt seated angle (becomes a CROSS after gating)
 _SINK = 32  # internal: the thigh flexed sit_onset_deg above its standing angle (a sit-down's CROSS after gating)
 _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a stance)
@@ -177,7 +182,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
-        "seat_load", "sink_armed", "_onset",
+        "seat_load", "sink_armed", "_onset", "was_on",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -204,6 +209,7 @@ class _Leg:
         self.vs = 0.0  # the velocity low-passed with _STILL_TAU_S: what stillness is judged on, deg/s
         self.raw = theta
         self.contact = load >= self._on
+        self.was_on = self.contact  # the last sample's load read at or over contact_on_n
         self.t_change = t
         self.t_swing = -math.inf if self.contact else t
         self.fast = False
@@ -299,7 +305,7 @@ class _Leg:
                         self.theta_mhf = self.smax
                     else:  # a wobble just after toe-off, not the swing's flexion peak: wait for that
                         self.fast = False
-            if load >= self._on:
+            if load >= self._on and (self.was_on or load >= _CONTACT_CLEAR * self._on):  # (one noisy sample is none)
                 if t - self.t_change >= self._min_swing:
                     ev |= _HS
                     self.theta_hs = tf
@@ -309,6 +315,7 @@ class _Leg:
                 self.contact = True
                 self.t_change = t
                 self.stance_moved = False
+        self.was_on = load >= self._on
         return ev | self._crossings(t, tf, theta, load)
 
     def _dead_step(self, t: float, tf: float, v: float) -> int:

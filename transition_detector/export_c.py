@@ -496,6 +496,7 @@ typedef struct {
     double ref, seat, raw, anchor, t_anchor, thmin, thmax, b, h, theta_to, t_hs, t_flag, t_revive;
     int contact, fast, mhf_done, up_armed, down_armed, rise_armed, dead;
     int sink_armed; /* armed below half P_ONSET above the standing angle */
+    int was_on; /* the last sample's load read at or over P_ON */
     int stance_moved; /* this stance's load moved between two loaded readings */
     double lmax; /* the largest load read since the restart */
     double seat_load; /* this foot's load seated still (learnt each sitting), N */
@@ -573,6 +574,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_CROSS 4
 #define TD_RISE 8 /* internal: the thigh left the learnt seated angle */
 #define TD_SINK 32 /* internal: the thigh flexed P_ONSET above its standing angle */
+#define TD_CONTACT_CLEAR 2.0 /* detector._CONTACT_CLEAR */
 #define TD_TO 16  /* internal: toe-off */
 #define TD_ADAPT_KEEP 256
 #define TD_SPIKE_PERSIST_S 0.05
@@ -625,6 +627,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->vs = 0.0;
     g->raw = theta;
     g->contact = load >= P_ON;
+    g->was_on = g->contact;
     g->t_change = t;
     g->t_swing = g->contact ? -INFINITY : t;
     g->fast = 0;
@@ -755,7 +758,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
                 }
             }
         }
-        if (load >= P_ON) {
+        if (load >= P_ON && (g->was_on || load >= TD_CONTACT_CLEAR * P_ON)) { /* one noisy sample is none */
             if (t - g->t_change >= P_MIN_SWING) {
                 ev |= TD_HS;
                 g->theta_hs = tf;
@@ -767,6 +770,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             g->stance_moved = 0;
         }
     }
+    g->was_on = load >= P_ON;
     b = g->b;
     if (g->up_armed) {
         if (tf >= b) {
