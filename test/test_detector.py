@@ -121,9 +121,6 @@ def test_an_insole_reading_30_n_below_zero_loses_no_sample_and_no_transition():
     """A cell whose zero sits 30 N high reads about -30 N in every swing.  Those samples were dropped as
     "load_negative" (30 % of a walk), every swing became a gap, and synthetic subjects lost their stair
     transitions (helper-31's probe: 20 false and 22 missed in 20 subjects); read as 0 N they are a swing."""
-    from transition_detector.evaluation import replay
-    from transition_detector.synth import Subject, simulate
-
     rec = simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2", Subject(name="neg"),
                    seed=3)
     bad = replace(rec, load_left_n=rec.load_left_n - 30.0)
@@ -624,8 +621,6 @@ def test_contact_switches_are_not_named_stuck_after_a_sitting_and_the_flight_aft
     """Contact switches read a constant load from the sit-down to the first step after standing up.  The
     sitting's flexion counted as the swing that must move a live insole, so once the wearer stood still both
     were named stuck, and the next flight's W->SA came 1.2 s late.  A sitting is no swing."""
-    from dataclasses import replace
-
     from transition_detector.synth import DEMO_COURSE, population
 
     subj = replace(population(1, 1000)[0], noise_deg=0.0, load_noise_n=0.0, rate_hz=100.0)
@@ -1262,8 +1257,6 @@ def _subject(name: str):
     """One subject of a held-out synthetic population, by name (``S<seed>-<index>``), as the population was when
     these cases were found: without the stand-up's flexion-momentum phase, which moves every later event (the
     same course and draws as :func:`~transition_detector.sources.synthetic_population`)."""
-    from dataclasses import replace
-
     from transition_detector.synth import population, random_course
 
     seed, index = (int(x) for x in name[1:].split("-"))

@@ -882,9 +882,11 @@ class Detector:
             right.die()
         lc = left.contact or left.dead  # a dead insole is read as "may be loaded" (gates use the other foot)
         rc = right.contact or right.dead
+        q = self._quiet_v
+        still = -q < left.vs < q and -q < right.vs < q  # both thighs still: standing or seated quietly
         if lc and rc:
             self._one_since = _INF
-            if self._quiet(t_s, dt, left, right, ll + lr) and self._mode in _STAIRS and self._ends_stairs \
+            if self._quiet(t_s, dt, left, right, ll + lr, still) and self._mode in _STAIRS and self._ends_stairs \
                     and not self._stale and not self._held:
                 tr = self._standing_walk(t_s)
                 if tr is not None:
@@ -893,11 +895,11 @@ class Detector:
             self._quiet_since = _INF
             self._upright_since = _INF
             if lc or rc:
-                self._quiet_one(t_s, dt, left, right)
+                self._quiet_one(t_s, dt, left, right, still)
             else:
                 self._one_since = _INF
         if left.tf > left._b + left._h and right.tf > right._b + right._h:  # seated (the wearer's adapted boundary)
-            self._learn_seat(t_s, dt, left, right, ll, lr)
+            self._learn_seat(t_s, dt, left, right, ll, lr, still)
         else:
             self._seat_since = _INF
         if self._stale:
@@ -1149,18 +1151,18 @@ class Detector:
                 return ev | _CROSS
         return ev
 
-    def _quiet(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float) -> bool:
+    def _quiet(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float, still: bool) -> bool:
         """Quiet standing (both feet loaded, both thighs still and clearly below the
         sit boundary, not in sit) for ``standing_hold_s``?  Learns the standing
         angles meanwhile, and the feet's total ``load`` (the seat-off reference).  Also true after
         ``_STAIR_STOP_S`` upright (both thighs within ``_STAIR_STOP_BAND_DEG`` of their standing angles, moving
-        no faster than ``_STAIR_STOP_V_RATIO`` times the quiet speed), except for a step-to wearer."""
+        no faster than ``_STAIR_STOP_V_RATIO`` times the quiet speed), except for a step-to wearer.  ``still``: both
+        thighs' slow velocities under ``standing_quiet_dps`` (the caller's, shared with the seated stillness)."""
         if not (left.tf < left._b - left._h and right.tf < right._b - right._h and self._mode is not Mode.SIT):
             self._quiet_since = _INF
             self._upright_since = _INF
             return False
-        q = self._quiet_v
-        qs = _STAIR_STOP_V_RATIO * q
+        qs = _STAIR_STOP_V_RATIO * self._quiet_v
         band = _STAIR_STOP_BAND_DEG * self._scale
         if (-qs < left.vs < qs and -qs < right.vs < qs and -band < left.tf - left.ref < band
                 and -band < right.tf - right.ref < band):
@@ -1168,7 +1170,7 @@ class Detector:
                 self._upright_since = t_s
         else:
             self._upright_since = _INF
-        if -q < left.vs < q and -q < right.vs < q:
+        if still:
             if self._quiet_since == _INF:
                 self._quiet_since = t_s
             elif t_s - self._quiet_since >= self._quiet_hold:
@@ -1193,28 +1195,27 @@ class Detector:
             left.ref += k * (left.tf - left.ref)
             right.ref += k * (right.tf - right.ref)
 
-    def _quiet_one(self, t_s: float, dt: float, left: _Leg, right: _Leg) -> None:
+    def _quiet_one(self, t_s: float, dt: float, left: _Leg, right: _Leg, still: bool) -> None:
         """One foot reads loaded, the other not, both thighs upright and still for ``standing_hold_s``: the
         standing angles are still learnt (not the standing load, nor a stop).  An insole that reads zero from the
         start is named only at the first steps: the first standing was lost, the reference stayed at the default,
         and the independent stairs read ICF-1 and the trailing thigh 6-8 deg off (helper probe: indep_s13 a false
         SA->W / W->SA pair, 23 of 140 transitions lost or late)."""
         if not (left.tf < left._b - left._h and right.tf < right._b - right._h and self._mode is not Mode.SIT
-                and -self._quiet_v < left.vs < self._quiet_v and -self._quiet_v < right.vs < self._quiet_v):
+                and still):
             self._one_since = _INF
         elif self._one_since == _INF:
             self._one_since = t_s
         elif t_s - self._one_since >= self._quiet_hold:
             self._learn_standing(dt, left, right)
 
-    def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, ll: float, lr: float) -> None:
+    def _learn_seat(self, t_s: float, dt: float, left: _Leg, right: _Leg, ll: float, lr: float, still: bool) -> None:
         """Seated posture (both thighs past the boundary, both still): learn each thigh's seated angle, the
         reference of the stand-up event, and the feet's loads, each and together.  A thigh whose foot is off the
         floor while the other's is down is not resting on the seat (legs crossed: that thigh 20 deg higher), so its
         seated angle keeps its last value, except at the sitting's first estimate (a crossed thigh's drifted seat
         made uncrossing a stand-up)."""
-        q = self._quiet_v
-        if -q < left.vs < q and -q < right.vs < q:
+        if still:
             if self._seat_since == _INF:
                 self._seat_since = t_s
             elif t_s - self._seat_since >= 0.5 * self._quiet_hold:

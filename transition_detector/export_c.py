@@ -1047,11 +1047,9 @@ static void td_learn_standing(td_state *s, double dt) {
 }
 
 /* _Detector._quiet_one: one foot loaded, both thighs upright and still for P_QUIET_HOLD: learn the standing angles */
-static void td_quiet_one(td_state *s, double t, double dt) {
+static void td_quiet_one(td_state *s, double t, double dt, int still) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V;
-    if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT && -q < L->vs && L->vs < q && -q < R->vs
-          && R->vs < q))
+    if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT && still))
         s->one_since = INFINITY;
     else if (s->one_since == INFINITY)
         s->one_since = t;
@@ -1059,9 +1057,9 @@ static void td_quiet_one(td_state *s, double t, double dt) {
         td_learn_standing(s, dt);
 }
 
-static int td_quiet(td_state *s, double t, double dt, double load) {
+static int td_quiet(td_state *s, double t, double dt, double load, int still) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V, qs = TD_STAIR_STOP_V_RATIO * P_QUIET_V, band = TD_STAIR_STOP_BAND_DEG * s->scale, w;
+    double qs = TD_STAIR_STOP_V_RATIO * P_QUIET_V, band = TD_STAIR_STOP_BAND_DEG * s->scale, w;
     if (!(L->tf < L->b - L->h && R->tf < R->b - R->h && s->mode != TD_SIT)) {
         s->quiet_since = INFINITY;
         s->upright_since = INFINITY;
@@ -1075,7 +1073,7 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
     } else {
         s->upright_since = INFINITY;
     }
-    if (-q < L->vs && L->vs < q && -q < R->vs && R->vs < q) {
+    if (still) {
         if (s->quiet_since == INFINITY) {
             s->quiet_since = t;
         } else if (t - s->quiet_since >= P_QUIET_HOLD) {
@@ -1092,11 +1090,11 @@ static int td_quiet(td_state *s, double t, double dt, double load) {
     return t - s->upright_since >= TD_STAIR_STOP_S && !s->step_to;
 }
 
-static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr) {
+static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr, int still) {
     td_leg *L = &s->left, *R = &s->right;
-    double q = P_QUIET_V, k, w, load = ll + lr;
+    double k, w, load = ll + lr;
     int alive, lc, rc;
-    if (-q < L->vs && L->vs < q && -q < R->vs && R->vs < q) {
+    if (still) {
         if (s->seat_since == INFINITY) {
             s->seat_since = t;
         } else if (t - s->seat_since >= 0.5 * P_QUIET_HOLD) {
@@ -1445,7 +1443,7 @@ void td_init(td_state *s) { td_init_mode(s, -1); }
 int td_update(td_state *s, double t, double thl, double thr, double ll, double lr, td_transition *out) {
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
-    int ok, fine, evl, evr, lc, rc, bad_l, bad_r, ended, keep;
+    int ok, fine, evl, evr, lc, rc, still, bad_l, bad_r, ended, keep;
     double dt, lim, typ, a, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
     if (!out)
         out = &dummy;
@@ -1580,9 +1578,10 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     }
     lc = L->contact || L->dead;
     rc = R->contact || R->dead;
+    still = -P_QUIET_V < L->vs && L->vs < P_QUIET_V && -P_QUIET_V < R->vs && R->vs < P_QUIET_V; /* both thighs */
     if (lc && rc) {
         s->one_since = INFINITY;
-        if (td_quiet(s, t, dt, ll + lr) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
+        if (td_quiet(s, t, dt, ll + lr, still) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
             !s->stale && !s->held) {
             double hold = P_QUIET_HOLD > TD_STEP_TO_HOLD_S ? P_QUIET_HOLD : TD_STEP_TO_HOLD_S, x, cut;
             if (s->step_to) { /* a step-to wearer: quiet standing for hold only */
@@ -1607,12 +1606,12 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         s->quiet_since = INFINITY;
         s->upright_since = INFINITY;
         if (lc || rc)
-            td_quiet_one(s, t, dt);
+            td_quiet_one(s, t, dt, still);
         else
             s->one_since = INFINITY;
     }
     if (L->tf > L->b + L->h && R->tf > R->b + R->h) /* seated (the wearer's adapted boundary) */
-        td_learn_seat(s, t, dt, ll, lr);
+        td_learn_seat(s, t, dt, ll, lr, still);
     else
         s->seat_since = INFINITY;
     if (s->stale) {
