@@ -5,7 +5,7 @@ import numpy as np
 
 import pytest
 
-from transition_detector import ConfigError, Detector, Mode, load_config
+from transition_detector import ConfigError, Detector, Mode, faults, load_config
 from transition_detector.evaluation import replay, score
 from transition_detector.synth import DEMO_COURSE, Subject, simulate
 
@@ -130,6 +130,44 @@ def test_an_insole_reading_30_n_below_zero_loses_no_sample_and_no_transition():
     assert [t.name for t in off.transitions] == [t.name for t in clean.transitions]
     assert len(clean.transitions) == 4
     assert max(abs(a.t_s - b.t_s) for a, b in zip(off.transitions, clean.transitions)) < 0.05
+
+
+@pytest.mark.parametrize("leg", ["left", "right"])
+def test_an_insole_preloaded_by_30_n_is_named_and_read_from_its_thigh(leg):
+    """An insole pressed in the shoe reads 30 N in every swing, over contact_off_n: its foot never leaves the
+    ground, the stair swings' events were lost (helper-31's probe: 17 false, 27-31 missed in 20 synthetic subjects).
+    It is named ``preloaded`` at the other foot's first toe-off after a stance in which it swung loaded, read from
+    its thigh as a dead insole is, and alive again once it reads below contact_off_n."""
+    rec = simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2", Subject(name="pre"),
+                   seed=3)
+    col = f"load_{leg}_n"
+    half = len(rec.t_s) // 2
+    load = getattr(rec, col).copy()
+    load[:half] += 30.0  # preloaded for the first half, then taken off
+    bad = replace(rec, **{col: load})
+    clean, det = replay(rec, Detector.from_yaml()), Detector.from_yaml()
+    name, named, cleared = f"insole_{leg}_preloaded", None, None
+    trs = []
+    for i, row in enumerate(bad.rows()):
+        tr = det.update(*row)
+        if tr is not None:
+            trs.append(tr)
+        if named is None and name in det.active_faults:
+            named = rec.t_s[i]
+        elif named is not None and cleared is None and name not in det.active_faults:
+            cleared = rec.t_s[i]
+    off = det.config.events.contact_off_n
+    first_step = rec.t_s[np.flatnonzero((rec.load_left_n < off) | (rec.load_right_n < off))[0]]  # a foot leaves
+    assert named is not None and named - first_step <= 2.0, (named, first_step)
+    assert cleared is not None and rec.t_s[half] <= cleared <= rec.t_s[half] + 2.0, (cleared, rec.t_s[half])
+    assert [t.name for t in trs] == [t.name for t in clean.transitions]
+    assert max(abs(a.t_s - b.t_s) for a, b in zip(trs, clean.transitions)) < 1.0
+    # never on a healthy insole, nor on one read again after a fault (its stance then began unseen)
+    for other in (rec, *(faults.inject(rec, kind, seed=s) for kind in ("zero_insole", "stuck_insole") for s in (1, 2))):
+        healthy = Detector.from_yaml()
+        for row in other.rows():
+            healthy.update(*row)
+            assert not healthy._left.preload and not healthy._right.preload, other.meta.get("faults")
 
 
 def test_gap_makes_mode_stale_until_resynced():

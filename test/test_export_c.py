@@ -540,6 +540,16 @@ def test_a_posture_held_after_a_mode_given_wrong_is_the_same(lib, given):
     assert any(i > at and f == "posture" for i, _, _, f, _, _ in py), py
 
 
+@pytest.mark.parametrize("leg", ["left", "right"])
+def test_an_insole_preloaded_then_taken_off_is_the_same(lib, leg):
+    rec = synth.simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2",
+                         synth.Subject(name="pre"), seed=3)
+    bad = faults.offset_insole(rec, leg, rec.t_s[0], rec.t_s[len(rec.t_s) // 2], 30.0)
+    det = Detector.from_yaml()
+    trs = _assert_same(_rows(bad), det, CDetector(lib), "preloaded insole")
+    assert DEAD[-1] and len(trs) == 4
+
+
 def test_a_zero_insole_from_the_start_and_a_missing_sample_are_the_same(lib):
     rec = list(sources.synthetic_population(2, seed=1000))[1]
     bad = faults.zero_insole(rec, "left", float(rec.t_s[0]), float(rec.t_s[-1]))

@@ -192,6 +192,23 @@ def test_dropouts_every_period(rec):
     assert (np.diff(out.t_s) > 0.025).sum() == len(gaps)
 
 
+def test_offset_insole_adds_the_offset_in_the_interval_only_and_does_not_clip(rec):
+    snap = snapshot(rec)
+    out = F.offset_insole(rec, "left", 2.0, 4.0, -30.0)
+    m = (rec.t_s >= 2.0) & (rec.t_s <= 4.0)
+    np.testing.assert_array_equal(out.load_left_n[m], rec.load_left_n[m] - 30.0)
+    assert out.load_left_n[m].min() < 0  # a swing reads below zero
+    np.testing.assert_array_equal(out.load_left_n[~m], rec.load_left_n[~m])
+    assert_same(out, rec, ("t_s", "thigh_left_deg", "thigh_right_deg", "load_right_n", "mode"))
+    assert_unchanged(rec, snap)
+    (f,) = out.meta["faults"]
+    assert (f["kind"], f["leg"], f["parameters"]["offset_n"]) == ("offset_insole", "left", -30.0)
+    with pytest.raises(ValueError, match="offset_n: must not be 0"):
+        F.offset_insole(rec, "left", 2.0, 4.0, 0.0)
+    with pytest.raises(ValueError, match="offset_n: must be finite"):
+        F.offset_insole(rec, "left", 2.0, 4.0, math.nan)
+
+
 def test_faults_accumulate_in_meta(rec):
     out = F.zero_insole(F.shift_contacts(rec, 0.05), "left", 1.0, 2.0)
     assert [f["kind"] for f in out.meta["faults"]] == ["shift_contacts", "zero_insole"]
@@ -202,16 +219,19 @@ def test_faults_accumulate_in_meta(rec):
 def test_inject_standard_scenarios(rec, kind):
     snap = snapshot(rec)
     out = F.inject(rec, kind, seed=3)
-    assert out.meta["faults"] and all(f["kind"] == kind.replace("_loaded", "").replace("long_", "") for f in out.meta["faults"])
+    entry_kind = "offset_insole" if kind == "preloaded_insole" else kind.replace("_loaded", "").replace("long_", "")
+    assert out.meta["faults"] and all(f["kind"] == entry_kind for f in out.meta["faults"])
     again = F.inject(rec, kind, seed=3)
     assert_same(out, again, COLS)
     assert_unchanged(rec, snap)
     f = out.meta["faults"][0]
-    if kind in ("stuck_insole", "zero_insole", "stuck_insole_loaded"):
+    if kind in ("stuck_insole", "zero_insole", "stuck_insole_loaded", "preloaded_insole"):
         assert f["t_start_s"] == pytest.approx(0.3 * rec.duration_s)
         assert f["t_end_s"] == pytest.approx(0.7 * rec.duration_s)
     if kind == "stuck_insole_loaded":
         assert f["parameters"]["value_n"] > 200
+    if kind == "preloaded_insole":
+        assert f["parameters"]["offset_n"] == F.PRELOAD_N
     if kind == "encoder_spikes":
         assert f["parameters"]["amplitude_deg"] == 40.0 and f["parameters"]["every_s"] == 2.0
     if kind == "dropout":

@@ -180,6 +180,21 @@ def test_the_first_step_after_a_fault_start_is_the_first_toe_off_of_either_foot(
     assert R._first_step(rec, 0.0, offs[0] - 0.01) is None  # ended before the first step
 
 
+def test_an_offset_insole_is_expected_as_preloaded_or_negative_and_a_small_one_has_no_name():
+    entry = lambda off: {"kind": "offset_insole", "leg": "right", "parameters": {"offset_n": off}}  # noqa: E731
+    assert R.expected_fault_name(entry(F.PRELOAD_N)) == "insole_right_preloaded"
+    assert R.expected_fault_name(entry(-30.0)) == "insole_right_negative"
+    with pytest.raises(ValueError, match="no fault name"):
+        R.expected_fault_name(entry(3.0))
+
+
+def test_a_preloaded_insole_is_reported_and_adds_no_false_transition(recs, cfg):
+    (row,) = R.fault_table({"syn": recs}, lambda: Detector(cfg), kinds=("preloaded_insole",), seed=2)
+    assert row["false"] == row["false_clean"] == 0 and row["detected"] == row["detected_clean"], row  # (some late)
+    assert row["reported"] == row["instances"] == len(recs), row
+    assert max(row["step_latencies_s"]) <= 2.0, row["step_latencies_s"]
+
+
 def test_harness_works_without_fault_reporting(recs, cfg):
     class Plain:
         def __init__(self):

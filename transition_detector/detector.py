@@ -83,6 +83,13 @@ _DS_BACK_DPS = 60.0
 _SIT_SPEED_RATIO = 4.0
 _SIT_SPEED_SLACK_DPS = 60.0
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
+#: walking, each foot swings while the other stands: an insole that read loaded all through a stance of the other
+#: foot (heel strike to toe-off, at most this long: a stance, not a standing) while its own thigh flexed as a swing
+#: does (``_GAIT_STRIDE_DEG`` above its lowest angle, and as far in front of its standing angle: a trailing thigh
+#: that comes up to standing beside a stopping step, its foot loaded, rises 13 deg) never shows its foot leaving.  It is preloaded (pressed in the
+#: shoe, or its zero taken too low, by more than contact_off_n): named ``preloaded`` and read as dead (its swings
+#: from the thigh) until it reads below contact_off_n again
+_PRELOAD_STANCE_S = 2.5
 _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing is off the stairs: the paper's exit judges
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
 # trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
@@ -182,7 +189,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
-        "seat_load", "sink_armed", "_onset", "was_on",
+        "seat_load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "preload",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -236,6 +243,9 @@ class _Leg:
         self.t_hs = t  # when the stance that the last toe-off ended began
         self.t_flag = -math.inf  # when the gait itself showed this insole dead (no flight phase in walking)
         self.t_revive = -math.inf  # when the insole last read again (a heel strike at that moment was not seen)
+        self.preload = False  # named preloaded: its load never fell below contact_off_n while its thigh swung
+        self.sw_lo = self.sw_hi = theta  # this thigh's lowest and highest angle since the other foot's heel strike
+        self.sw_lift = 0.0  # ... and its largest flexion above that lowest angle
 
     def die(self) -> None:
         """The insole is named stuck or zero: from now on the thigh alone gives this leg's swings, the next one
@@ -316,6 +326,14 @@ class _Leg:
                 self.t_change = t
                 self.stance_moved = False
         self.was_on = load >= self._on
+        if tf < self.sw_lo:
+            self.sw_lo = tf
+        elif tf - self.sw_lo > self.sw_lift:
+            self.sw_lift = tf - self.sw_lo
+        if tf > self.sw_hi:
+            self.sw_hi = tf
+        if load < self._off:
+            self.preload = False  # it reads a foot off the ground again
         return ev | self._crossings(t, tf, theta, load)
 
     def _dead_step(self, t: float, tf: float, v: float) -> int:
@@ -1002,23 +1020,30 @@ class Detector:
         Only for a gait stride (this thigh moved ``_GAIT_STRIDE_DEG`` from stance to swing), not while
         seated, where a foot may rest off the floor while the other shifts, and not when both feet left
         the ground together (within ``_FLIGHT_LEAD_S``: a two-footed hop, a swing-through crutch step)."""
-        if self._mode is Mode.SIT:
-            return False
         named = False
         stride = _GAIT_STRIDE_DEG * self._scale
+        gait = self._mode is not Mode.SIT
         for leg, other, ev in ((self._left, self._right, evl), (self._right, self._left, evr)):
-            if not (ev & (_HS | _TO) and leg.rom >= stride) or other.dead:
+            if not ev & (_HS | _TO):
                 continue
-            if not other.contact:  # airborne since before this swing (at a toe-off: nothing, above)
-                dead = ev & _HS and other.t_change < leg.t_swing - _FLIGHT_LEAD_S
-            else:  # loaded, moved in its stance, then still since before this swing (at a toe-off: this stance)
-                since = leg.t_swing if ev & _HS else leg.t_hs
-                dead = other.stance_moved and other.t_anchor < since \
-                    and other.anchor < other.lmax - other._tol  # (not at its ceiling: a saturating insole)
-            if dead:
-                other.t_flag = t_s
-                other.die()
-                named = True
+            if gait and leg.rom >= stride and not other.dead:
+                if not other.contact:  # airborne since before this swing (at a toe-off: nothing, above)
+                    dead = ev & _HS and other.t_change < leg.t_swing - _FLIGHT_LEAD_S
+                else:  # loaded, moved in its stance, then still since before this swing (at a toe-off: this stance)
+                    since = leg.t_swing if ev & _HS else leg.t_hs
+                    dead = other.stance_moved and other.t_anchor < since \
+                        and other.anchor < other.lmax - other._tol  # (not at its ceiling: a saturating insole)
+                    if not dead and ev & _TO and other.t_change < leg.t_hs and not other.unseen_since(leg.t_hs) \
+                            and t_s - leg.t_hs <= _PRELOAD_STANCE_S and other.sw_lift >= stride \
+                            and other.sw_hi - other.ref >= stride:  # (not an insole read again in this stance)
+                        dead = other.preload = True  # loaded all through this foot's stance, its thigh swung
+                if dead:
+                    other.t_flag = t_s
+                    other.die()
+                    named = True
+            if ev & _HS:  # the other thigh's swing is looked for anew, over this foot's next stance
+                other.sw_lo = other.sw_hi = other.tf
+                other.sw_lift = 0.0
         return named
 
     def _level_toe_off(self, t_s: float, leg: _Leg) -> Transition | None:
@@ -1508,6 +1533,8 @@ class Detector:
         while both thighs are seated, and a loaded one not while both thighs move together (feet that read a
         constant load through a sit-down are not stuck)."""
         other = self._right if leg is self._left else self._left
+        if leg.preload:
+            return "preloaded"
         if leg.t_anchor <= leg.t_flag:
             return "zero" if leg.anchor < leg._off else "stuck"
         if not leg.dead and leg.tf > leg._b + leg._h and other.tf > other._b + other._h:

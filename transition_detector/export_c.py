@@ -500,6 +500,8 @@ typedef struct {
     int stance_moved; /* this stance's load moved between two loaded readings */
     double lmax; /* the largest load read since the restart */
     double seat_load; /* this foot's load seated still (learnt each sitting), N */
+    double sw_lo, sw_hi, sw_lift; /* lowest, highest angle since the other foot's heel strike; largest rise */
+    int preload; /* named preloaded: its load never fell below P_OFF while its thigh swung */
 } td_leg;
 
 typedef struct {
@@ -597,6 +599,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
+#define TD_PRELOAD_STANCE_S 2.5 /* detector._PRELOAD_STANCE_S */
 #define TD_DROPOUT_RATIO 1.5 /* detector._DROPOUT_RATIO */
 #define TD_SIT_SPEED_RATIO 4.0 /* detector._SIT_SPEED_RATIO */
 #define TD_SIT_SPEED_SLACK_DPS 60.0 /* detector._SIT_SPEED_SLACK_DPS */
@@ -654,6 +657,9 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->t_hs = t;
     g->t_flag = -INFINITY;
     g->t_revive = -INFINITY;
+    g->preload = 0;
+    g->sw_lo = g->sw_hi = theta;
+    g->sw_lift = 0.0;
 }
 
 /* _Leg.die: the insole is named stuck or zero; the thigh alone gives the swings, the next one looked for from now */
@@ -771,6 +777,14 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
         }
     }
     g->was_on = load >= P_ON;
+    if (tf < g->sw_lo)
+        g->sw_lo = tf;
+    else if (tf - g->sw_lo > g->sw_lift)
+        g->sw_lift = tf - g->sw_lo;
+    if (tf > g->sw_hi)
+        g->sw_hi = tf;
+    if (load < P_OFF)
+        g->preload = 0; /* it reads a foot off the ground again */
     b = g->b;
     if (g->up_armed) {
         if (tf >= b) {
@@ -979,21 +993,35 @@ static double td_contra_left(const td_state *s, double t, const td_leg *o) {
  * since before this foot's swing began shows that insole dead until its load moves; a toe-off, one still and
  * loaded all through this foot's stance */
 static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *g, td_leg *o) {
-    double since;
-    if (s->mode == TD_SIT)
+    double since, stride = TD_GAIT_STRIDE_DEG * s->scale;
+    int dead, named = 0;
+    if (!(ev & (TD_HS | TD_TO)))
         return 0;
-    if (!(ev & (TD_HS | TD_TO)) || !(g->rom >= TD_GAIT_STRIDE_DEG * s->scale) || o->dead)
-        return 0;
-    since = (ev & TD_HS) ? g->t_swing : g->t_hs; /* this foot's swing, or (a toe-off) its stance */
-    /* airborne since before this swing (not at a toe-off: kinematic contacts read flights); or loaded, moved in
-     * that stance, then constant all through this swing or stance */
-    if (!o->contact ? (ev & TD_HS) && o->t_change < since - TD_FLIGHT_LEAD_S
-                    : o->stance_moved && o->t_anchor < since && o->anchor < o->lmax - P_TOL) {
-        o->t_flag = t;
-        leg_die(o);
-        return 1;
+    if (s->mode != TD_SIT && g->rom >= stride && !o->dead) {
+        since = (ev & TD_HS) ? g->t_swing : g->t_hs; /* this foot's swing, or (a toe-off) its stance */
+        /* airborne since before this swing (not at a toe-off: kinematic contacts read flights); or loaded, moved in
+         * that stance, then constant all through this swing or stance; or (a toe-off) loaded all through this stance
+         * while its thigh swung (preloaded) */
+        if (!o->contact) {
+            dead = (ev & TD_HS) && o->t_change < since - TD_FLIGHT_LEAD_S;
+        } else {
+            dead = o->stance_moved && o->t_anchor < since && o->anchor < o->lmax - P_TOL;
+            if (!dead && (ev & TD_TO) && o->t_change < g->t_hs && !leg_unseen_since(o, g->t_hs)
+                && t - g->t_hs <= TD_PRELOAD_STANCE_S
+                && o->sw_lift >= stride && o->sw_hi - o->ref >= stride)
+                dead = o->preload = 1;
+        }
+        if (dead) {
+            o->t_flag = t;
+            leg_die(o);
+            named = 1;
+        }
     }
-    return 0;
+    if (ev & TD_HS) { /* the other thigh's swing is looked for anew, over this foot's next stance */
+        o->sw_lo = o->sw_hi = o->tf;
+        o->sw_lift = 0.0;
+    }
+    return named;
 }
 
 static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, const td_leg *o, double load) {
@@ -1256,6 +1284,8 @@ static void td_adapt(td_state *s, int evl, int evr) {
 
 static int td_insole_fault(const td_state *s, td_leg *g, const td_leg *o) {
     double win, d;
+    if (g->preload)
+        return 1;
     if (g->t_anchor <= g->t_flag)
         return 1;
     if (!g->dead && g->tf > g->b + g->h && o->tf > o->b + o->h) {

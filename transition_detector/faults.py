@@ -17,6 +17,8 @@ clock: numpy only.
   warp of each foot's load whose knots are the contact edges);
 * :func:`stuck_insole` -- one foot's load frozen at a value;
 * :func:`zero_insole` -- one foot reads 0 N (broken cable, dead cell);
+* :func:`offset_insole` -- one foot reads a constant too much or too little (an
+  insole pressed in the shoe, or its zero taken with the foot loaded);
 * :func:`encoder_spikes` -- single-sample spikes on one thigh angle;
 * :func:`dropout` / :func:`dropouts` -- samples missing (a gap in time).
 
@@ -46,6 +48,7 @@ __all__ = [
     "shift_contacts",
     "stuck_insole",
     "zero_insole",
+    "offset_insole",
     "encoder_spikes",
     "dropout",
     "dropouts",
@@ -58,9 +61,13 @@ LEGS = ("left", "right")
 #: The four fault kinds of the standard evaluation.
 FAULT_KINDS = ("stuck_insole", "zero_insole", "encoder_spikes", "dropout")
 
-#: Every scenario :func:`inject` knows: the four kinds plus the loaded variant of the stuck insole and
-#: dropouts longer than the short ones (a bus or transport stall of a tenth to a quarter of a second).
-SCENARIOS = FAULT_KINDS + ("stuck_insole_loaded", "long_dropout")
+#: Every scenario :func:`inject` knows: the four kinds plus the loaded variant of the stuck insole, dropouts
+#: longer than the short ones (a bus or transport stall of a tenth to a quarter of a second) and a preloaded insole.
+SCENARIOS = FAULT_KINDS + ("stuck_insole_loaded", "long_dropout", "preloaded_insole")
+
+#: The preload of the ``preloaded_insole`` scenario (N): over the default ``contact_off_n``, so the foot never
+#: reads as leaving the ground.
+PRELOAD_N = 30.0
 
 #: Default contact threshold (N) of :func:`shift_contacts`, see :func:`contact_threshold`.
 CONTACT_THRESHOLD_N = 20.0
@@ -319,6 +326,25 @@ def zero_insole(rec: Recording, leg: str, t_start_s: float, t_end_s: float | Non
     return _with(rec, [e], **{_load_attr(leg): load})
 
 
+def offset_insole(rec: Recording, leg: str, t_start_s: float, t_end_s: float | None = None,
+                  offset_n: float = PRELOAD_N) -> Recording:
+    """That foot reads ``offset_n`` more (less, if negative) from ``t_start_s`` to ``t_end_s`` (None = the end):
+    an insole pressed in the shoe, or one whose zero was taken with weight on it.  Readings are not clipped at
+    0 N: an insole's amplifier reads below zero."""
+    _check_rec(rec)
+    _check_leg(leg)
+    a, b = _interval(rec, t_start_s, t_end_s)
+    off = _finite("offset_n", offset_n)
+    if off == 0:
+        raise ValueError("offset_n: must not be 0")
+    t = np.asarray(rec.t_s, dtype=float)
+    load = np.array(getattr(rec, _load_attr(leg)), dtype=float)
+    sl = _span(t, a, b)
+    load[sl] += off
+    e = _entry("offset_insole", leg, a, b, offset_n=off, samples=sl.stop - sl.start)
+    return _with(rec, [e], **{_load_attr(leg): load})
+
+
 # -- encoder spikes -------------------------------------------------------------------
 def encoder_spikes(rec: Recording, leg: str, times_s: Sequence[float] | None = None, amplitude_deg: float = 40.0,
                    every_s: float | None = None, seed: int = 0) -> Recording:
@@ -422,6 +448,8 @@ def inject(rec: Recording, kind: str, seed: int = 0) -> Recording:
       reading (samples >= 20 N), as a saturated or jammed cell gives;
     * ``zero_insole``: one foot (seeded random leg) reads 0 N from 30 % to
       70 % of the duration;
+    * ``preloaded_insole``: one foot (seeded random leg) reads
+      :data:`PRELOAD_N` more from 30 % to 70 % of the duration;
     * ``encoder_spikes``: single-sample spikes of +40 deg on one thigh
       (seeded random leg) every 2 s from a random phase;
     * ``dropout``: gaps of 30-80 ms (uniform per gap) every 3 s from a random
@@ -449,6 +477,8 @@ def inject(rec: Recording, kind: str, seed: int = 0) -> Recording:
         return stuck_insole(rec, leg, a, b, value_n=value)
     if kind == "zero_insole":
         return zero_insole(rec, leg, a, b)
+    if kind == "preloaded_insole":
+        return offset_insole(rec, leg, a, b, PRELOAD_N)
     if kind == "encoder_spikes":
         return encoder_spikes(rec, leg, amplitude_deg=40.0, every_s=2.0, seed=sub)
     if kind == "long_dropout":

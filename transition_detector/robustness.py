@@ -284,9 +284,11 @@ def plot_curve(rows: Sequence[dict], png_path) -> Path:
 # -- faults -------------------------------------------------------------------------------
 def expected_fault_name(entry: dict) -> str:
     """The ``det.active_faults`` name that reports one ``meta["faults"]`` entry:
-    ``insole_<leg>_stuck``, ``insole_<leg>_zero``, ``encoder_<leg>_spike`` or ``dropout``.  An insole stuck
-    below the default ``contact_off_n`` (the stuck scenario starting in a swing: ~0 N) reads as a zero one,
-    and is reported as one."""
+    ``insole_<leg>_stuck``, ``insole_<leg>_zero``, ``insole_<leg>_preloaded``, ``insole_<leg>_negative``,
+    ``encoder_<leg>_spike`` or ``dropout``.  An insole stuck below the default ``contact_off_n`` (the stuck
+    scenario starting in a swing: ~0 N) reads as a zero one, and is reported as one.  An offset insole is
+    preloaded from ``contact_off_n`` up and negative from ``-load_negative_tolerance_n`` down; between the two it
+    has no name (ValueError)."""
     from .config import PARAMETERS
 
     kind, leg = entry["kind"], entry.get("leg")
@@ -297,6 +299,14 @@ def expected_fault_name(entry: dict) -> str:
         return f"insole_{leg}_stuck"
     if kind == "zero_insole":
         return f"insole_{leg}_zero"
+    if kind == "offset_insole":
+        off = entry["parameters"]["offset_n"]
+        if off >= PARAMETERS["contact_off_n"].default:
+            return f"insole_{leg}_preloaded"
+        if off <= -PARAMETERS["load_negative_tolerance_n"].default:
+            return f"insole_{leg}_negative"
+        raise ValueError(f"an insole offset by {off:g} N reads within the contact and negative-load tolerances: "
+                         "no fault name")
     if kind == "encoder_spikes":
         return f"encoder_{leg}_spike"
     if kind == "dropout":
@@ -505,7 +515,7 @@ def _tally_report_latencies(tally: _FaultTally, run: _Run, bad: Recording, new: 
         bound = spans[k + 1][1] if k + 1 < len(spans) else math.inf
         la, cl, pre = _latency(run.log, bad.t_s, expected_fault_name(e), s, en, bound)
         tally.latencies.append(_num(la))
-        if e["kind"] in ("stuck_insole", "zero_insole"):
+        if e["kind"] in ("stuck_insole", "zero_insole", "offset_insole"):
             step = _first_step(rec, s, en)
             tally.step_latencies.append(None if la is None or step is None else _num(max(0.0, s + la - step)))
         tally.already_active += bool(pre)
@@ -749,9 +759,9 @@ def _write_reports(out: Path, intro: str, ctable: str, ftable: str, curve: Seque
                                             + ctable + "\n")),
         "timing_curve_png": str(plot_curve(curve, out / "timing_curve.png")),
         "faults_md": str(atomic_write(out / "faults.md", "# Sensor faults\n\n" + intro + "\n\n"
-                                      "Scenarios: `faults.inject` (30-70 % stuck/zero insole, +40 deg spikes "
-                                      "every 2 s, 30-80 ms dropouts every 3 s, long dropouts of 120-240 ms every "
-                                      "5 s).\n\n" + ftable + "\n")),
+                                      "Scenarios: `faults.inject` (30-70 % stuck/zero insole, or one preloaded "
+                                      f"by {F.PRELOAD_N:g} N, +40 deg spikes every 2 s, 30-80 ms dropouts every 3 s, "
+                                      "long dropouts of 120-240 ms every 5 s).\n\n" + ftable + "\n")),
     }
 
 
