@@ -117,6 +117,30 @@ def test_single_noisy_insole_samples_over_contact_are_no_heel_strike():
     assert len(hs) == n_clean
 
 
+@pytest.mark.parametrize("sd", [30.0, 40.0])
+def test_an_insoles_own_swing_noise_raises_its_heel_strike_bar(sd):
+    """With 30-40 N of white noise (sd) two swing samples in a row still reach 40 N often enough to set contact
+    mid-swing (synthetic seed 1000, 20 subjects: 26-36 false and 30-36 missed at 30 N).  The insole's swing readings
+    (mean and mean absolute deviation, low-passed) set its bar: the mean plus six deviations, never under
+    ``contact_on_n``; a quiet insole keeps ``contact_on_n``, so a clean recording's heel strikes do not move."""
+    rec = simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2", Subject(name="n"), seed=3)
+    clean_det = Detector.from_yaml()
+    clean = replay(rec, clean_det).transitions
+    assert max(clean_det._left.nm + 6.0 * clean_det._left.nd, clean_det._right.nm + 6.0 * clean_det._right.nd) < 40.0
+    rng = np.random.default_rng(2)
+    noisy = replace(rec, load_left_n=rec.load_left_n + rng.normal(0.0, sd, len(rec)),
+                    load_right_n=rec.load_right_n + rng.normal(0.0, sd, len(rec)))
+    det, got = Detector.from_yaml(), []
+    for row in noisy.rows():
+        tr = det.update(*row)
+        if tr is not None:
+            got.append(tr)
+        assert not (det._left.preload or det._right.preload)  # a noisy insole is not a preloaded one
+    assert [t.name for t in got] == [t.name for t in clean] and len(clean) == 4
+    assert max(abs(a.t_s - b.t_s) for a, b in zip(got, clean)) < 0.05
+    assert det._left.nm + 6.0 * det._left.nd > 2.0 * det.config.events.contact_on_n  # the bar rose
+
+
 def test_an_insole_reading_30_n_below_zero_loses_no_sample_and_no_transition():
     """A cell whose zero sits 30 N high reads about -30 N in every swing.  Those samples were dropped as
     "load_negative" (30 % of a walk), every swing became a gap, and synthetic subjects lost their stair

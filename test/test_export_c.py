@@ -7,6 +7,7 @@ leg, feature, and the exact stamp, value and threshold), the mode and the
 staleness at every sample, the counters and what was learnt about the wearer
 must be identical to the Python ``Detector.update``.
 """
+import dataclasses
 import itertools
 import math
 import shutil
@@ -548,6 +549,17 @@ def test_an_insole_preloaded_then_taken_off_is_the_same(lib, leg):
     det = Detector.from_yaml()
     trs = _assert_same(_rows(bad), det, CDetector(lib), "preloaded insole")
     assert DEAD[-1] and len(trs) == 4
+
+
+@pytest.mark.parametrize("sd", [15.0, 40.0])
+def test_noisy_insoles_raising_their_heel_strike_bar_are_the_same(lib, sd):
+    rec = synth.simulate("stand:2,walk:6,stairs_up:10,walk:4,stairs_down:10,walk:4,stand:2",
+                         synth.Subject(name="noisy"), seed=3)
+    rng = np.random.default_rng(5)
+    noisy = dataclasses.replace(rec, load_left_n=rec.load_left_n + rng.normal(0.0, sd, len(rec)),
+                                load_right_n=rec.load_right_n + rng.normal(0.0, sd, len(rec)))
+    trs = _assert_same(_rows(noisy), Detector.from_yaml(), CDetector(lib), f"insoles with {sd:g} N of noise")
+    assert len(trs) == 4
 
 
 def test_a_zero_insole_from_the_start_and_a_missing_sample_are_the_same(lib):

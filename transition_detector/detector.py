@@ -60,6 +60,13 @@ _STAIRS = (Mode.STAIR_ASCENT, Mode.STAIR_DESCENT)
 #: 15-20 N of noise a lone swing sample over 40 N set contact (synthetic seed 1000, 20 subjects: 15 / 28 false); a
 #: contact switch or a steep load (0 -> 360 N) is taken on its first sample, as before
 _CONTACT_CLEAR = 2.0
+#: ... and the insole's own swing noise sets a higher bar: its swing readings' mean plus this many times their mean
+#: absolute deviation (each deviation taken up to _CONTACT_CLEAR x contact_on_n), both low-passed over the swings
+#: with _SWING_NOISE_TAU_S.  A quiet insole (a contact switch, the synthetic and Camargo loads) keeps contact_on_n;
+#: with 30 N of white noise (sd; negative readings read as 0 N) two swing samples in a row reached 40 N often enough
+#: to set contact mid-swing (20 synthetic subjects: 26 false, 30 missed); the bar is then about 95 N
+_SWING_NOISE_K = 6.0
+_SWING_NOISE_TAU_S = 0.1
 _RISE = 8  # internal: the thigh left the learnt seated angle (becomes a CROSS after gating)
 _SINK = 32  # internal: the thigh flexed sit_onset_deg above its standing angle (a sit-down's CROSS after gating)
 _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a stance)
@@ -189,7 +196,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
-        "seat_load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "preload",
+        "seat_load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "sw_t0", "preload", "nm", "nd",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -207,6 +214,7 @@ class _Leg:
         self.ref = cfg.standing_default_deg if cfg.standing_reference else 0.0
         self.seat = math.nan
         self.seat_load = math.nan  # this foot's load seated still (learnt each sitting), N
+        self.nm = self.nd = 0.0  # this insole's swing readings: their mean and mean absolute deviation, N
         self.restart(0.0, 0.0, 0.0)
 
     def restart(self, t: float, theta: float, load: float) -> None:
@@ -246,6 +254,7 @@ class _Leg:
         self.preload = False  # named preloaded: its load never fell below contact_off_n while its thigh swung
         self.sw_lo = self.sw_hi = theta  # this thigh's lowest and highest angle since the other foot's heel strike
         self.sw_lift = 0.0  # ... and its largest flexion above that lowest angle
+        self.sw_t0 = -math.inf  # ... that heel strike's time
 
     def die(self) -> None:
         """The insole is named stuck or zero: from now on the thigh alone gives this leg's swings, the next one
@@ -277,8 +286,9 @@ class _Leg:
         self.theta_to = math.nan  # its last toe-off was before the fault
         self.smax = self.smin = self.tf
 
-    def step(self, t: float, theta: float, load: float, a: float, inv_dt: float) -> int:
-        """Advance one sample; returns a bit mask of :class:`EventKind` (and ``_RISE``)."""
+    def step(self, t: float, theta: float, load: float, a: float, inv_dt: float, an: float) -> int:
+        """Advance one sample; returns a bit mask of :class:`EventKind` (and ``_RISE``).  ``a``: the angle filter's
+        coefficient, ``an`` the swing-noise estimate's."""
         tf_old = self.tf
         tf = tf_old + a * (theta - tf_old)
         v = self.v + a * ((tf - tf_old) * inv_dt - self.v)
@@ -286,6 +296,7 @@ class _Leg:
         self.v = v
         self.raw = theta
         ev = 0
+        over = load >= self._on
         if self.dead:
             ev = self._dead_step(t, tf, v)
         elif self.contact:
@@ -315,7 +326,11 @@ class _Leg:
                         self.theta_mhf = self.smax
                     else:  # a wobble just after toe-off, not the swing's flexion peak: wait for that
                         self.fast = False
-            if load >= self._on and (self.was_on or load >= _CONTACT_CLEAR * self._on):  # (one noisy sample is none)
+            on = self.nm + _SWING_NOISE_K * self.nd
+            if on < self._on:
+                on = self._on
+            over = load >= on
+            if over and (self.was_on or load >= _CONTACT_CLEAR * on):  # (one noisy sample is none)
                 if t - self.t_change >= self._min_swing:
                     ev |= _HS
                     self.theta_hs = tf
@@ -325,7 +340,16 @@ class _Leg:
                 self.contact = True
                 self.t_change = t
                 self.stance_moved = False
-        self.was_on = load >= self._on
+            elif not over and (self.vs > self._vmin or self.vs < -self._vmin):
+                # a swing sample under the bar, the thigh moving as a swing does: the insole's noise (a foot
+                # resting on the floor unseen, seated or standing, is not, and could only raise the bar over its
+                # own load; every reading counts at most _CONTACT_CLEAR x contact_on_n, so such a load makes the
+                # bar fall to that)
+                cap = _CONTACT_CLEAR * self._on
+                d = (load if load < cap else cap) - self.nm
+                self.nm += an * d
+                self.nd += an * ((d if d >= 0.0 else -d) - self.nd)
+        self.was_on = over
         if tf < self.sw_lo:
             self.sw_lo = tf
         elif tf - self.sw_lo > self.sw_lift:
@@ -617,6 +641,8 @@ class Detector:
         self._ref_new = True  # no standing seen yet: the first quiet standing sets the angles
         self._left.seat = self._right.seat = math.nan
         self._left.seat_load = self._right.seat_load = math.nan
+        for lg in (self._left, self._right):
+            lg.nm = lg.nd = 0.0  # the insoles' swing noise is learnt anew
         self._w_stand = math.nan  # both feet's load standing quietly (learnt), N
         self._w_seat = math.nan  # both feet's load seated still (learnt each sitting), N
         for lg in (self._left, self._right):
@@ -860,8 +886,9 @@ class Detector:
             self._spike_l = self._spike_r = math.nan
         a = dt / (self._tau + dt)
         inv_dt = 1.0 / dt
-        evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt)
-        evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt)
+        an = dt / (_SWING_NOISE_TAU_S + dt)
+        evl = left.step(t_s, thigh_left_deg, ll, a, inv_dt, an)
+        evr = right.step(t_s, thigh_right_deg, lr, a, inv_dt, an)
         aq = dt / (_STILL_TAU_S + dt)
         left.vs += aq * (left.v - left.vs)
         right.vs += aq * (right.v - right.vs)
@@ -1033,9 +1060,11 @@ class Detector:
                     since = leg.t_swing if ev & _HS else leg.t_hs
                     dead = other.stance_moved and other.t_anchor < since \
                         and other.anchor < other.lmax - other._tol  # (not at its ceiling: a saturating insole)
-                    if not dead and ev & _TO and other.t_change < leg.t_hs and not other.unseen_since(leg.t_hs) \
-                            and t_s - leg.t_hs <= _PRELOAD_STANCE_S and other.sw_lift >= stride \
-                            and other.sw_hi - other.ref >= stride:  # (not an insole read again in this stance)
+                    # (this stance began at a heel strike, not at a too-short swing's silent landing; the insole was
+                    # not read again in it)
+                    if not dead and ev & _TO and other.sw_t0 == leg.t_hs and other.t_change < leg.t_hs \
+                            and not other.unseen_since(leg.t_hs) and t_s - leg.t_hs <= _PRELOAD_STANCE_S \
+                            and other.sw_lift >= stride and other.sw_hi - other.ref >= stride:
                         dead = other.preload = True  # loaded all through this foot's stance, its thigh swung
                 if dead:
                     other.t_flag = t_s
@@ -1044,6 +1073,7 @@ class Detector:
             if ev & _HS:  # the other thigh's swing is looked for anew, over this foot's next stance
                 other.sw_lo = other.sw_hi = other.tf
                 other.sw_lift = 0.0
+                other.sw_t0 = t_s
         return named
 
     def _level_toe_off(self, t_s: float, leg: _Leg) -> Transition | None:

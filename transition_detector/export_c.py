@@ -501,7 +501,9 @@ typedef struct {
     double lmax; /* the largest load read since the restart */
     double seat_load; /* this foot's load seated still (learnt each sitting), N */
     double sw_lo, sw_hi, sw_lift; /* lowest, highest angle since the other foot's heel strike; largest rise */
+    double sw_t0; /* that heel strike's time */
     int preload; /* named preloaded: its load never fell below P_OFF while its thigh swung */
+    double nm, nd; /* this insole's swing readings: their mean and mean absolute deviation, N */
 } td_leg;
 
 typedef struct {
@@ -600,6 +602,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
 #define TD_FLIGHT_LEAD_S 0.1 /* detector._FLIGHT_LEAD_S */
 #define TD_PRELOAD_STANCE_S 2.5 /* detector._PRELOAD_STANCE_S */
+#define TD_SWING_NOISE_K 6.0 /* detector._SWING_NOISE_K */
+#define TD_SWING_NOISE_TAU_S 0.1 /* detector._SWING_NOISE_TAU_S */
 #define TD_DROPOUT_RATIO 1.5 /* detector._DROPOUT_RATIO */
 #define TD_SIT_SPEED_RATIO 4.0 /* detector._SIT_SPEED_RATIO */
 #define TD_SIT_SPEED_SLACK_DPS 60.0 /* detector._SIT_SPEED_SLACK_DPS */
@@ -659,6 +663,7 @@ static void leg_restart(td_leg *g, double t, double theta, double load) {
     g->t_revive = -INFINITY;
     g->preload = 0;
     g->sw_lo = g->sw_hi = theta;
+    g->sw_t0 = -INFINITY;
     g->sw_lift = 0.0;
 }
 
@@ -689,12 +694,14 @@ static void leg_revive(td_leg *g, double t, double load) {
     g->smax = g->smin = g->tf;
 }
 
-static int leg_step(td_leg *g, double t, double theta, double load, double a, double inv_dt) {
+static int leg_step(td_leg *g, double t, double theta, double load, double a, double inv_dt, double an) {
     double tf_old = g->tf;
     double tf = tf_old + a * (theta - tf_old);
     double v = g->v + a * ((tf - tf_old) * inv_dt - g->v);
     double b;
     int moved;
+    int over = load >= P_ON;
+    double on, d;
     int ev = 0;
     g->tf = tf;
     g->v = v;
@@ -764,7 +771,11 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
                 }
             }
         }
-        if (load >= P_ON && (g->was_on || load >= TD_CONTACT_CLEAR * P_ON)) { /* one noisy sample is none */
+        on = g->nm + TD_SWING_NOISE_K * g->nd; /* the insole's own swing noise sets a higher bar */
+        if (on < P_ON)
+            on = P_ON;
+        over = load >= on;
+        if (over && (g->was_on || load >= TD_CONTACT_CLEAR * on)) { /* one noisy sample is none */
             if (t - g->t_change >= P_MIN_SWING) {
                 ev |= TD_HS;
                 g->theta_hs = tf;
@@ -774,9 +785,15 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
             g->contact = 1;
             g->t_change = t;
             g->stance_moved = 0;
+        } else if (!over && (g->vs > P_VMIN || g->vs < -P_VMIN)) {
+            /* a swing sample under the bar, the thigh moving: the insole's noise; each reading at most
+             * TD_CONTACT_CLEAR x P_ON */
+            d = (load < TD_CONTACT_CLEAR * P_ON ? load : TD_CONTACT_CLEAR * P_ON) - g->nm;
+            g->nm += an * d;
+            g->nd += an * ((d >= 0.0 ? d : -d) - g->nd);
         }
     }
-    g->was_on = load >= P_ON;
+    g->was_on = over;
     if (tf < g->sw_lo)
         g->sw_lo = tf;
     else if (tf - g->sw_lo > g->sw_lift)
@@ -1006,7 +1023,7 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
             dead = (ev & TD_HS) && o->t_change < since - TD_FLIGHT_LEAD_S;
         } else {
             dead = o->stance_moved && o->t_anchor < since && o->anchor < o->lmax - P_TOL;
-            if (!dead && (ev & TD_TO) && o->t_change < g->t_hs && !leg_unseen_since(o, g->t_hs)
+            if (!dead && (ev & TD_TO) && o->sw_t0 == g->t_hs && o->t_change < g->t_hs && !leg_unseen_since(o, g->t_hs)
                 && t - g->t_hs <= TD_PRELOAD_STANCE_S
                 && o->sw_lift >= stride && o->sw_hi - o->ref >= stride)
                 dead = o->preload = 1;
@@ -1020,6 +1037,7 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
     if (ev & TD_HS) { /* the other thigh's swing is looked for anew, over this foot's next stance */
         o->sw_lo = o->sw_hi = o->tf;
         o->sw_lift = 0.0;
+        o->sw_t0 = t;
     }
     return named;
 }
@@ -1424,6 +1442,7 @@ void td_reset(td_state *s) {
     s->ref_new = 1;
     s->left.seat = s->right.seat = NAN;
     s->left.seat_load = s->right.seat_load = NAN;
+    s->left.nm = s->left.nd = s->right.nm = s->right.nd = 0.0; /* the insoles' swing noise is learnt anew */
     s->w_stand = NAN;
     s->w_seat = NAN;
     s->left.b = s->right.b = P_BOUNDARY;
@@ -1474,7 +1493,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
     int ok, fine, evl, evr, lc, rc, still, bad_l, bad_r, ended, keep;
-    double dt, lim, typ, a, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
+    double dt, lim, typ, a, an, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && td_finite(ll) && td_finite(lr);
@@ -1584,8 +1603,9 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     s->t = t;
     a = dt / (P_TAU + dt);
     inv_dt = 1.0 / dt;
-    evl = leg_step(L, t, thl, ll, a, inv_dt);
-    evr = leg_step(R, t, thr, lr, a, inv_dt);
+    an = dt / (TD_SWING_NOISE_TAU_S + dt);
+    evl = leg_step(L, t, thl, ll, a, inv_dt, an);
+    evr = leg_step(R, t, thr, lr, a, inv_dt, an);
     aq = dt / (TD_STILL_TAU_S + dt); /* stillness is judged on the velocity low-passed once more */
     L->vs += aq * (L->v - L->vs);
     R->vs += aq * (R->v - R->vs);
