@@ -199,3 +199,31 @@ def seated_activity(kind, seed):
     else:
         raise ValueError(kind)
     return Recording(t, thl, thr, ll, lr, mode=rec.mode, name=kind), float(t_up)
+
+
+def slow_sit_and_rise(fs: float = 200.0):
+    """Stand 3 s (650 N), sit down slowly over 3 s (min-jerk, 5 -> 75 deg) with the seat taking the weight only in
+    the last tenth and the 0.6 s after (600 -> 150 N), sit 4 s, lean 0.8 s with the thighs on the seat while the
+    feet take 600 N (seat-off at its end), rise over 1.5 s and stand 2 s.  Returns the rows and the seat-off time."""
+    import math
+
+    import numpy as np
+
+    mj = lambda x: (lambda y: 10 * y ** 3 - 15 * y ** 4 + 6 * y ** 5)(np.clip(x, 0.0, 1.0))  # noqa: E731
+    dt, rows, t = 1.0 / fs, [], 0.0
+    phases = [(3.0, lambda x: 5.0, lambda x: 650.0),
+              (3.0, lambda x: 5.0 + 70.0 * mj(x), lambda x: 600.0 - 450.0 * mj((x - 0.9) / 0.3)),
+              (0.6, lambda x: 75.0, lambda x: 150.0 + 450.0 * (1.0 - mj(0.1 / 0.3 + x * 0.6 / 0.9))),
+              (4.0, lambda x: 75.0, lambda x: 150.0),
+              (0.8, lambda x: 75.0 + mj(x), lambda x: 150.0 + 450.0 * mj(x) ** 1.5),
+              (1.5, lambda x: 76.0 - 71.0 * mj(x), lambda x: 600.0 + 100.0 * np.sin(np.pi * x)),
+              (2.0, lambda x: 5.0, lambda x: 650.0)]
+    seat_off = sum(d for d, _, _ in phases[:5])
+    for dur, th, load in phases:
+        for k in range(int(round(dur * fs))):
+            x = k / (dur * fs)
+            w = 0.2 * math.sin(2 * math.pi * 0.7 * t)  # a live signal: readings never repeat exactly
+            a, f = th(x), load(x)
+            rows.append((t, a + w, a - w, 0.5 * f + 2.0 * w, 0.5 * f - 2.0 * w))
+            t += dt
+    return rows, seat_off

@@ -679,6 +679,27 @@ def test_a_stand_up_fires_at_seat_off_before_the_thighs_move(course, how):
     assert det.mode_reason.startswith("seat-off") and how in det.mode_reason
 
 
+def test_a_seated_load_first_learnt_in_a_slow_sit_down_is_learnt_again_once_the_seat_takes_the_weight():
+    """A slow sit-down (2-3 s) is still before the seat carries the body: the seated load was first learnt at 600 N
+    (92 % of standing), never again (only loads within 25 % of it count), and the seat-off rule, which needs a seat
+    that took weight, stayed off: the stand-up came from the thigh's rise, 0.5-0.9 s after seat-off (helper-32's
+    sit/stand generator: 47 of 64 stand-ups, median 0.45 s after seat-off).  Seated still with both feet down and the
+    load below that band for standing_hold_s, the seat took more of the weight: the load is learnt anew there."""
+    from conftest import slow_sit_and_rise
+
+    rows, seat_off = slow_sit_and_rise()
+    det, trs = Detector.from_yaml(), []
+    for row in rows:
+        tr = det.update(*row)
+        if tr is not None:
+            trs.append(tr)
+        if row[0] < seat_off - 1.0 and det.mode is Mode.SIT:
+            seated = det._w_seat
+    assert [t.name for t in trs] == ["walk_to_sit", "sit_to_walk"], trs
+    assert abs(seated - 150.0) < 10.0, seated
+    assert trs[1].feature == "foot_load" and seat_off - 0.3 <= trs[1].t_s <= seat_off + 0.05, (trs[1], seat_off)
+
+
 def test_contact_switches_are_not_named_stuck_after_a_sitting_and_the_flight_after_it_starts_on_time():
     """Contact switches read a constant load from the sit-down to the first step after standing up.  The
     sitting's flexion counted as the swing that must move a live insole, so once the wearer stood still both

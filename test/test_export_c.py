@@ -562,6 +562,14 @@ def test_noisy_insoles_raising_their_heel_strike_bar_are_the_same(lib, sd):
     assert len(trs) == 4
 
 
+def test_a_seated_load_learnt_again_after_a_slow_sit_down_is_the_same(lib):
+    from conftest import slow_sit_and_rise
+
+    rows, _ = slow_sit_and_rise()
+    trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "slow sit-down, seat-off")
+    assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)]
+
+
 def test_a_zero_insole_from_the_start_and_a_missing_sample_are_the_same(lib):
     rec = list(sources.synthetic_population(2, seed=1000))[1]
     bad = faults.zero_insole(rec, "left", float(rec.t_s[0]), float(rec.t_s[-1]))

@@ -630,7 +630,7 @@ class Detector:
         self._step_to = False  # this wearer paused so on the stairs and went on (_STEP_TO_S): no more such stops
         self._stair_own = False  # the stair mode now was detected (entered by _fire), not given
         self._level_seen = False  # a clear level heel strike (the other thigh behind) since the last transition
-        self._seat_since = _INF
+        self._seat_since = self._seat_low = _INF
         self._upright_sit = _INF  # a thigh upright since, in sit
         self._one_since = _INF  # still and upright on one loaded foot since
         self._t_last = -math.inf
@@ -695,7 +695,7 @@ class Detector:
         self._pend = None
         self._started = True  # an explicit mode is not overridden by the start-up posture
         self._quiet_since = self._upright_since = _INF  # a standing under way does not undo it at once
-        self._upright_sit = self._seat_since = _INF  # (nor a posture held: it counts from now)
+        self._upright_sit = self._seat_since = self._seat_low = _INF  # (nor a posture held: it counts from now)
         self._stop_t = -_INF
         self._stair_own = False  # a stair mode given, not detected: its stop says nothing of the wearer
         self._level_seen = False
@@ -946,7 +946,7 @@ class Detector:
         if left.tf > left._b + left._h and right.tf > right._b + right._h:  # seated (the wearer's adapted boundary)
             self._learn_seat(t_s, dt, left, right, ll, lr, still)
         else:
-            self._seat_since = _INF
+            self._seat_since = self._seat_low = _INF
         if self._stale:
             if t_s < self._fresh_from:
                 return None
@@ -1280,6 +1280,7 @@ class Detector:
                     left.seat = left.tf
                     right.seat = right.tf
                     self._w_seat = load if alive else math.nan
+                    self._seat_low = _INF
                     left.seat_load = ll if alive else math.nan
                     right.seat_load = lr if alive else math.nan
                 else:
@@ -1292,11 +1293,26 @@ class Detector:
                     w = self._w_seat
                     if alive and (w != w or _SEAT_BAND_LO * w <= load <= _SEAT_BAND_HI * w):
                         # a steady seat only: the feet loading for a stand-up (thighs still on the seat) is not it
+                        self._seat_low = _INF
                         self._w_seat = load if w != w else w + k * (load - w)
                         for lg, x in ((left, ll), (right, lr)):
                             lg.seat_load = x if lg.seat_load != lg.seat_load else lg.seat_load + k * (x - lg.seat_load)
+                    elif alive and load < _SEAT_BAND_LO * w and left.contact and right.contact:
+                        # below the band for standing_hold_s, both feet down: the seat took more of the weight than
+                        # when the first estimate was taken (a slow sit-down is still before the seat carries the
+                        # body: helper-32's 2-3 s sit-downs learnt 550 N, 85 % of standing, and the seat-off rule
+                        # was off for that sitting); learnt anew there (never upwards: a reach loads the feet)
+                        if self._seat_low == _INF:
+                            self._seat_low = t_s
+                        elif t_s - self._seat_low >= self._quiet_hold:
+                            self._seat_low = _INF
+                            self._w_seat = load
+                            left.seat_load = ll
+                            right.seat_load = lr
+                    else:
+                        self._seat_low = _INF
         else:
-            self._seat_since = _INF
+            self._seat_since = self._seat_low = _INF
 
     def _posture_held(self, t_s: float, left: _Leg, right: _Leg, load: float) -> Transition | None:
         """The posture, held ``standing_hold_s``, corrects a missed stand-up or sit-down, as it decides at start:
@@ -1659,7 +1675,7 @@ class Detector:
         self._spike_l = self._spike_r = math.nan
         self._quiet_since = _INF
         self._upright_since = _INF
-        self._seat_since = _INF
+        self._seat_since = self._seat_low = _INF
         self._upright_sit = _INF
         self._one_since = _INF
         self._left.restart(t_s, thl, ll)

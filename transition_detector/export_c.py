@@ -520,6 +520,7 @@ typedef struct {
     double t_in; /* the last sample's stamp */
     double w_stand, w_seat; /* both feet's load standing quietly / seated still (learnt), N */
     double upright_sit; /* a thigh upright since, in sit */
+    double seat_low; /* seated still with the feet's load below the seated band since */
     double one_since; /* still and upright on one loaded foot since */
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
@@ -1149,6 +1150,7 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
                 L->seat = L->tf;
                 R->seat = R->tf;
                 s->w_seat = alive ? load : NAN;
+                s->seat_low = INFINITY;
                 L->seat_load = alive ? ll : NAN;
                 R->seat_load = alive ? lr : NAN;
             } else {
@@ -1161,14 +1163,27 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
                     R->seat += k * (R->tf - R->seat);
                 w = s->w_seat;
                 if (alive && (w != w || (TD_SEAT_BAND_LO * w <= load && load <= TD_SEAT_BAND_HI * w))) {
+                    s->seat_low = INFINITY;
                     s->w_seat = w != w ? load : w + k * (load - w);
                     L->seat_load = L->seat_load != L->seat_load ? ll : L->seat_load + k * (ll - L->seat_load);
                     R->seat_load = R->seat_load != R->seat_load ? lr : R->seat_load + k * (lr - R->seat_load);
+                } else if (alive && load < TD_SEAT_BAND_LO * w && L->contact && R->contact) {
+                    /* below the band for P_QUIET_HOLD, both feet down: the seat took more weight; learnt anew */
+                    if (s->seat_low == INFINITY) {
+                        s->seat_low = t;
+                    } else if (t - s->seat_low >= P_QUIET_HOLD) {
+                        s->seat_low = INFINITY;
+                        s->w_seat = load;
+                        L->seat_load = ll;
+                        R->seat_load = lr;
+                    }
+                } else {
+                    s->seat_low = INFINITY;
                 }
             }
         }
     } else {
-        s->seat_since = INFINITY;
+        s->seat_since = s->seat_low = INFINITY;
     }
 }
 
@@ -1339,7 +1354,7 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     s->spike_l = s->spike_r = NAN;
     s->quiet_since = INFINITY;
     s->upright_since = INFINITY;
-    s->seat_since = INFINITY;
+    s->seat_since = s->seat_low = INFINITY;
     s->upright_sit = INFINITY;
     s->one_since = INFINITY;
     leg_restart(&s->left, t, thl, ll);
@@ -1433,7 +1448,7 @@ void td_reset(td_state *s) {
     s->step_to = 0;
     s->stair_own = 0;
     s->level_seen = 0;
-    s->seat_since = INFINITY;
+    s->seat_since = s->seat_low = INFINITY;
     s->upright_sit = INFINITY;
     s->one_since = INFINITY;
     s->t_last = -INFINITY;
@@ -1663,7 +1678,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (L->tf > L->b + L->h && R->tf > R->b + R->h) /* seated (the wearer's adapted boundary) */
         td_learn_seat(s, t, dt, ll, lr, still);
     else
-        s->seat_since = INFINITY;
+        s->seat_since = s->seat_low = INFINITY;
     if (s->stale) {
         if (t < s->fresh_from)
             return 0;
@@ -1734,7 +1749,7 @@ void td_set_mode(td_state *s, int mode) {
         s->pend_leg = -1;
         s->started = 1;
         s->quiet_since = s->upright_since = INFINITY; /* a standing under way does not undo it at once */
-        s->upright_sit = s->seat_since = INFINITY; /* (nor a posture held: it counts from now) */
+        s->upright_sit = s->seat_since = s->seat_low = INFINITY; /* (nor a posture held: it counts from now) */
         s->stop_t = -INFINITY;
         s->stair_own = 0; /* a stair mode given, not detected */
         s->level_seen = 0;
