@@ -194,6 +194,24 @@ def test_an_insole_preloaded_by_30_n_is_named_and_read_from_its_thigh(leg):
             assert not healthy._left.preload and not healthy._right.preload, other.meta.get("faults")
 
 
+def test_a_foot_shifted_while_sitting_down_after_a_stop_names_no_insole_preloaded():
+    """Sitting down 0.5 s after the last step, the left foot slides back (its load under 5 N for 0.27 s): that
+    "toe-off" ended a stance in which the right foot stayed loaded and the right thigh flexed 60 deg, onto the seat.
+    The right insole was named preloaded, read as dead until walking resumed, and the whole sitting was lost
+    (helper-33).  A walking stance extends its thigh; this one flexed."""
+    rec = simulate("walk:6,stand:0.5,sit:6,walk:4", Subject(name="s", stopping=True, initiation=True), seed=4)
+    ll = rec.load_left_n.copy()
+    shifted = (rec.t_s >= 5.18) & (rec.t_s < 5.45)
+    ll[shifted] = np.minimum(ll[shifted], 5.0)
+    det, trs = Detector.from_yaml(), []
+    for row in replace(rec, load_left_n=ll).rows():
+        tr = det.update(*row)
+        if tr is not None:
+            trs.append(tr.name)
+        assert not (det._left.preload or det._right.preload), row
+    assert trs == ["walk_to_sit", "sit_to_walk"], trs
+
+
 def test_gap_makes_mode_stale_until_resynced():
     det = Detector.from_yaml()
     t = _stand(det, 100, 0.01)

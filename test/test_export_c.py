@@ -570,6 +570,17 @@ def test_a_seated_load_learnt_again_after_a_slow_sit_down_is_the_same(lib):
     assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)]
 
 
+def test_a_foot_shifted_while_sitting_down_after_a_stop_is_the_same(lib):
+    rec = synth.simulate("walk:6,stand:0.5,sit:6,walk:4", synth.Subject(name="s", stopping=True, initiation=True),
+                         seed=4)
+    ll = rec.load_left_n.copy()
+    shifted = (rec.t_s >= 5.18) & (rec.t_s < 5.45)
+    ll[shifted] = np.minimum(ll[shifted], 5.0)
+    trs = _assert_same(_rows(dataclasses.replace(rec, load_left_n=ll)), Detector.from_yaml(), CDetector(lib),
+                       "a foot shifted while sitting down")
+    assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)]
+
+
 def test_a_zero_insole_from_the_start_and_a_missing_sample_are_the_same(lib):
     rec = list(sources.synthetic_population(2, seed=1000))[1]
     bad = faults.zero_insole(rec, "left", float(rec.t_s[0]), float(rec.t_s[-1]))

@@ -64,7 +64,8 @@ _CONTACT_CLEAR = 2.0
 #: absolute deviation (each deviation taken up to _CONTACT_CLEAR x contact_on_n), both low-passed over the swings
 #: with _SWING_NOISE_TAU_S.  A quiet insole (a contact switch, the synthetic and Camargo loads) keeps contact_on_n;
 #: with 30 N of white noise (sd; negative readings read as 0 N) two swing samples in a row reached 40 N often enough
-#: to set contact mid-swing (20 synthetic subjects: 26 false, 30 missed); the bar is then about 95 N
+#: to set contact mid-swing (20 synthetic subjects: 26 false, 30 missed); the bar is then 105 N (median; 95th
+#: percentile 167 N)
 _SWING_NOISE_K = 6.0
 _SWING_NOISE_TAU_S = 0.1
 _RISE = 8  # internal: the thigh left the learnt seated angle (becomes a CROSS after gating)
@@ -91,11 +92,13 @@ _SIT_SPEED_RATIO = 4.0
 _SIT_SPEED_SLACK_DPS = 60.0
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
 #: walking, each foot swings while the other stands: an insole that read loaded all through a stance of the other
-#: foot (heel strike to toe-off, at most this long: a stance, not a standing) while its own thigh flexed as a swing
-#: does (``_GAIT_STRIDE_DEG`` above its lowest angle, and as far in front of its standing angle: a trailing thigh
-#: that comes up to standing beside a stopping step, its foot loaded, rises 13 deg) never shows its foot leaving.  It is preloaded (pressed in the
-#: shoe, or its zero taken too low, by more than contact_off_n): named ``preloaded`` and read as dead (its swings
-#: from the thigh) until it reads below contact_off_n again
+#: foot (heel strike to toe-off, at most this long: a stance, not a standing) in which that thigh extended
+#: ``_GAIT_STRIDE_DEG`` (a stance carries the body over the foot; a sit-down after a stop flexes both thighs, and a
+#: foot shifted then had named the other insole: helper-33) while its own thigh flexed as a swing does
+#: (``_GAIT_STRIDE_DEG`` above its lowest angle, and as far in front of its standing angle: a trailing thigh that
+#: comes up to standing beside a stopping step, its foot loaded, rises 13 deg) never shows its foot leaving.  It is
+#: preloaded (pressed in the shoe, or its zero taken too low, by more than contact_off_n): named ``preloaded`` and
+#: read as dead (its swings from the thigh) until it reads below contact_off_n again, or a restart
 _PRELOAD_STANCE_S = 2.5
 _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing is off the stairs: the paper's exit judges
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
@@ -1064,6 +1067,7 @@ class Detector:
                     # not read again in it)
                     if not dead and ev & _TO and other.sw_t0 == leg.t_hs and other.t_change < leg.t_hs \
                             and not other.unseen_since(leg.t_hs) and t_s - leg.t_hs <= _PRELOAD_STANCE_S \
+                            and leg.theta_hs - leg.theta_to >= stride \
                             and other.sw_lift >= stride and other.sw_hi - other.ref >= stride:
                         dead = other.preload = True  # loaded all through this foot's stance, its thigh swung
                 if dead:

@@ -1025,7 +1025,7 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
         } else {
             dead = o->stance_moved && o->t_anchor < since && o->anchor < o->lmax - P_TOL;
             if (!dead && (ev & TD_TO) && o->sw_t0 == g->t_hs && o->t_change < g->t_hs && !leg_unseen_since(o, g->t_hs)
-                && t - g->t_hs <= TD_PRELOAD_STANCE_S
+                && t - g->t_hs <= TD_PRELOAD_STANCE_S && g->theta_hs - g->theta_to >= stride
                 && o->sw_lift >= stride && o->sw_hi - o->ref >= stride)
                 dead = o->preload = 1;
         }
