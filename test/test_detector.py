@@ -569,6 +569,26 @@ def test_encoder_spikes_are_dropped_named_and_add_no_transition(demo_recording):
     assert "encoder_left_spike" in seen and det.fault_counts["encoder_left_spike"] == len(idx)
 
 
+@pytest.mark.parametrize("noise", [0.5, 1.0])
+def test_a_noisy_encoder_at_1_khz_is_no_spike_and_a_spike_on_it_still_is(noise):
+    """At 1 kHz the rate limit is 1.5 deg per sample (1500 deg/s), and white encoder noise of 0.5-1 deg moves a sample
+    more than that from the last one 6-30 % of the time: dropped as spikes, and encoder_<leg>_spike named about 30
+    times a second on a healthy encoder (the demo course, 0.5 deg: 2 868 samples in 50 s).  The limit now adds six
+    times the encoder's own noise, learnt from its prediction error; +40 deg spikes stand far outside it."""
+    rec = simulate(DEMO_COURSE, Subject(name="n", rate_hz=1000.0, noise_deg=noise), seed=7)
+    det = Detector.from_yaml()
+    base = [t.name for t in replay(rec, det).transitions]
+    assert det.rejected["spike"] == 0 and det.fault_counts["encoder_left_spike"] == 0, det.rejected
+    assert len(base) == 8
+    th = rec.thigh_left_deg.copy()
+    idx = np.arange(1500, len(th), 1997)  # a +40 deg single-sample spike about every 2 s
+    th[idx] += 40.0
+    det = Detector.from_yaml()
+    out = [t.name for t in replay(_rec_like(rec, thigh_left_deg=th), det).transitions]
+    assert out == base
+    assert det.rejected["spike"] == len(idx) and det.fault_counts["encoder_left_spike"] == len(idx)
+
+
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 8])
 def test_a_spike_lasting_several_samples_is_dropped_whole_at_100_hz(n):
     """The rate limit grew with the time since the last accepted sample, so at 100 Hz the third sample of a +40 deg

@@ -581,6 +581,15 @@ def test_a_foot_shifted_while_sitting_down_after_a_stop_is_the_same(lib):
     assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)]
 
 
+def test_a_noisy_encoder_at_1_khz_with_spikes_is_the_same(lib):
+    rec = synth.simulate(synth.DEMO_COURSE, synth.Subject(name="n", rate_hz=1000.0, noise_deg=1.0), seed=7)
+    th = rec.thigh_right_deg.copy()
+    th[np.arange(1500, len(th), 1997)] += 40.0
+    trs = _assert_same(_rows(dataclasses.replace(rec, thigh_right_deg=th)), Detector.from_yaml(), CDetector(lib),
+                       "noisy encoder at 1 kHz with spikes")
+    assert len(trs) == 8
+
+
 def test_a_zero_insole_from_the_start_and_a_missing_sample_are_the_same(lib):
     rec = list(sources.synthetic_population(2, seed=1000))[1]
     bad = faults.zero_insole(rec, "left", float(rec.t_s[0]), float(rec.t_s[-1]))

@@ -176,6 +176,13 @@ _HELD_LOAD_N = 5.0  # a load that changed by this much in one sample was not sta
 # spike stays outside it for 50 ms at 100 Hz and above, so a spike of several samples cannot be taken as motion
 _SPIKE_ACC_DPS2 = 1.0e4
 _SPIKE_NOISE_DEG = 2.0
+#: a jump counts as a spike only past max_thigh_rate_dps x dt plus this many times the encoder's own noise: the mean
+#: absolute error of predicting each sample from the last one and the velocity (each error taken up to
+#: _SPIKE_NOISE_DEG), low-passed with _ENC_NOISE_TAU_S.  With white noise of 0.5 deg at 1 kHz a sample moved more
+#: than 1.5 deg (1500 deg/s x 1 ms) from the last one 6 % of the time: dropped as spikes, and encoder_<leg>_spike
+#: named about 30 times a second on a healthy encoder (the demo course: 2 868 samples in 50 s)
+_SPIKE_NOISE_K = 6.0
+_ENC_NOISE_TAU_S = 0.5
 _LEVEL_CONTRA_DEG = -6.0  # adaptation learns from steps whose other thigh trails at least this far behind
 
 #: Reasons a sample is rejected, the keys of :attr:`Detector.rejected`.
@@ -199,7 +206,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
-        "seat_load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "sw_t0", "preload", "nm", "nd",
+        "seat_load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "sw_t0", "preload", "nm", "nd", "en",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -218,6 +225,7 @@ class _Leg:
         self.seat = math.nan
         self.seat_load = math.nan  # this foot's load seated still (learnt each sitting), N
         self.nm = self.nd = 0.0  # this insole's swing readings: their mean and mean absolute deviation, N
+        self.en = 0.0  # this encoder's noise: the mean absolute error of predicting a sample from the last, deg
         self.restart(0.0, 0.0, 0.0)
 
     def restart(self, t: float, theta: float, load: float) -> None:
@@ -645,7 +653,8 @@ class Detector:
         self._left.seat = self._right.seat = math.nan
         self._left.seat_load = self._right.seat_load = math.nan
         for lg in (self._left, self._right):
-            lg.nm = lg.nd = 0.0  # the insoles' swing noise is learnt anew
+            lg.nm = lg.nd = lg.en = 0.0  # the insoles' swing noise and the encoders' noise are learnt anew
+        self._en_n = 0.0  # samples the encoders' noise has been learnt from (until the low-pass takes over)
         self._w_stand = math.nan  # both feet's load standing quietly (learnt), N
         self._w_seat = math.nan  # both feet's load seated still (learnt each sitting), N
         for lg in (self._left, self._right):
@@ -880,13 +889,27 @@ class Detector:
                 dl = _INF
             if -step <= pr <= step and (qr > off or -qr > off):
                 dr = _INF
-        if dl > lim or -dl > lim or dr > lim or -dr > lim:
-            return self._spike(t_s, thigh_left_deg, thigh_right_deg, ll, lr, dl > lim or -dl > lim,
-                               dr > lim or -dr > lim)
+        lim_l = lim + _SPIKE_NOISE_K * left.en  # (a noisy encoder's own jitter is no spike, nor is it a spike's end)
+        lim_r = lim + _SPIKE_NOISE_K * right.en
+        if dl > lim_l or -dl > lim_l or dr > lim_r or -dr > lim_r:
+            return self._spike(t_s, thigh_left_deg, thigh_right_deg, ll, lr, dl > lim_l or -dl > lim_l,
+                               dr > lim_r or -dr > lim_r)
         ended = self._spike_since != _INF
         if ended:
             self._spike_since = _INF
             self._spike_l = self._spike_r = math.nan
+        else:  # the encoders' noise, from a sample that follows an accepted one (a running mean at first)
+            ae = dt / (_ENC_NOISE_TAU_S + dt)
+            n = self._en_n
+            if n * ae < 1.0:
+                self._en_n = n + 1.0
+                ae = 1.0 / (n + 1.0)
+            el = thigh_left_deg - left.raw - left.v * dt
+            er = thigh_right_deg - right.raw - right.v * dt
+            el = el if el >= 0.0 else -el
+            er = er if er >= 0.0 else -er
+            left.en += ae * ((el if el < _SPIKE_NOISE_DEG else _SPIKE_NOISE_DEG) - left.en)
+            right.en += ae * ((er if er < _SPIKE_NOISE_DEG else _SPIKE_NOISE_DEG) - right.en)
         a = dt / (self._tau + dt)
         inv_dt = 1.0 / dt
         an = dt / (_SWING_NOISE_TAU_S + dt)

@@ -504,6 +504,7 @@ typedef struct {
     double sw_t0; /* that heel strike's time */
     int preload; /* named preloaded: its load never fell below P_OFF while its thigh swung */
     double nm, nd; /* this insole's swing readings: their mean and mean absolute deviation, N */
+    double en; /* this encoder's noise: mean absolute error of predicting a sample from the last, deg */
 } td_leg;
 
 typedef struct {
@@ -521,6 +522,7 @@ typedef struct {
     double w_stand, w_seat; /* both feet's load standing quietly / seated still (learnt), N */
     double upright_sit; /* a thigh upright since, in sit */
     double seat_low; /* seated still with the feet's load below the seated band since */
+    double en_n; /* samples the encoders' noise was learnt from (a running mean until the low-pass takes over) */
     double one_since; /* still and upright on one loaded foot since */
     int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
@@ -598,6 +600,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SEAT_BAND_LO 0.75
 #define TD_SEAT_BAND_HI 1.25
 #define TD_SPIKE_NOISE_DEG 2.0
+#define TD_SPIKE_NOISE_K 6.0 /* detector._SPIKE_NOISE_K */
+#define TD_ENC_NOISE_TAU_S 0.5 /* detector._ENC_NOISE_TAU_S */
 #define TD_LEVEL_CONTRA_DEG (-6.0)
 #define TD_CLOCK_BACK_S 0.1 /* detector.CLOCK_BACK_S */
 #define TD_GAIT_STRIDE_DEG 10.0 /* detector._GAIT_STRIDE_DEG */
@@ -1458,6 +1462,8 @@ void td_reset(td_state *s) {
     s->left.seat = s->right.seat = NAN;
     s->left.seat_load = s->right.seat_load = NAN;
     s->left.nm = s->left.nd = s->right.nm = s->right.nd = 0.0; /* the insoles' swing noise is learnt anew */
+    s->left.en = s->right.en = 0.0; /* and the encoders' */
+    s->en_n = 0.0;
     s->w_stand = NAN;
     s->w_seat = NAN;
     s->left.b = s->right.b = P_BOUNDARY;
@@ -1508,7 +1514,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
     int ok, fine, evl, evr, lc, rc, still, bad_l, bad_r, ended, keep;
-    double dt, lim, typ, a, an, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
+    double dt, lim, lim_l, lim_r, ae, el, er, typ, a, an, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && td_finite(ll) && td_finite(lr);
@@ -1592,8 +1598,10 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (-step <= pr && pr <= step && (qr > off || -qr > off))
             dr = INFINITY;
     }
-    bad_l = dl > lim || -dl > lim;
-    bad_r = dr > lim || -dr > lim;
+    lim_l = lim + TD_SPIKE_NOISE_K * L->en; /* a noisy encoder's own jitter is no spike, nor a spike's end */
+    lim_r = lim + TD_SPIKE_NOISE_K * R->en;
+    bad_l = dl > lim_l || -dl > lim_l;
+    bad_r = dr > lim_r || -dr > lim_r;
     if (bad_l || bad_r) {
         td_spike(s, t, thl, thr, ll, lr, bad_l, bad_r);
         return 0;
@@ -1602,6 +1610,18 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (ended) {
         s->spike_since = INFINITY;
         s->spike_l = s->spike_r = NAN;
+    } else { /* the encoders' noise, from a sample that follows an accepted one (a running mean at first) */
+        ae = dt / (TD_ENC_NOISE_TAU_S + dt);
+        if (s->en_n * ae < 1.0) {
+            s->en_n += 1.0;
+            ae = 1.0 / s->en_n;
+        }
+        el = thl - L->raw - L->v * dt;
+        er = thr - R->raw - R->v * dt;
+        el = el >= 0.0 ? el : -el;
+        er = er >= 0.0 ? er : -er;
+        L->en += ae * ((el < TD_SPIKE_NOISE_DEG ? el : TD_SPIKE_NOISE_DEG) - L->en);
+        R->en += ae * ((er < TD_SPIKE_NOISE_DEG ? er : TD_SPIKE_NOISE_DEG) - R->en);
     }
     s->samples++;
     typ = s->dt_typ;
