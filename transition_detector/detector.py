@@ -297,6 +297,13 @@ class _Leg:
         self.theta_to = math.nan  # its last toe-off was before the fault
         self.smax = self.smin = self.tf
 
+    def learn_noise(self, theta: float, dt: float, ae: float) -> None:
+        """The encoder's noise (``en``): this reading's error against the last one and the velocity, taken up to
+        ``_SPIKE_NOISE_DEG``, low-passed with coefficient ``ae`` (before :meth:`step` takes the reading)."""
+        e = theta - self.raw - self.v * dt
+        e = e if e >= 0.0 else -e
+        self.en += ae * ((e if e < _SPIKE_NOISE_DEG else _SPIKE_NOISE_DEG) - self.en)
+
     def step(self, t: float, theta: float, load: float, a: float, inv_dt: float, an: float) -> int:
         """Advance one sample; returns a bit mask of :class:`EventKind` (and ``_RISE``).  ``a``: the angle filter's
         coefficient, ``an`` the swing-noise estimate's."""
@@ -707,7 +714,7 @@ class Detector:
         self._pend = None
         self._started = True  # an explicit mode is not overridden by the start-up posture
         self._quiet_since = self._upright_since = _INF  # a standing under way does not undo it at once
-        self._upright_sit = self._seat_since = self._seat_low = _INF  # (nor a posture held: it counts from now)
+        self._upright_sit = self._seat_since = _INF  # (nor a posture held: it counts from now)
         self._stop_t = -_INF
         self._stair_own = False  # a stair mode given, not detected: its stop says nothing of the wearer
         self._level_seen = False
@@ -904,12 +911,8 @@ class Detector:
             if n * ae < 1.0:
                 self._en_n = n + 1.0
                 ae = 1.0 / (n + 1.0)
-            el = thigh_left_deg - left.raw - left.v * dt
-            er = thigh_right_deg - right.raw - right.v * dt
-            el = el if el >= 0.0 else -el
-            er = er if er >= 0.0 else -er
-            left.en += ae * ((el if el < _SPIKE_NOISE_DEG else _SPIKE_NOISE_DEG) - left.en)
-            right.en += ae * ((er if er < _SPIKE_NOISE_DEG else _SPIKE_NOISE_DEG) - right.en)
+            left.learn_noise(thigh_left_deg, dt, ae)
+            right.learn_noise(thigh_right_deg, dt, ae)
         a = dt / (self._tau + dt)
         inv_dt = 1.0 / dt
         an = dt / (_SWING_NOISE_TAU_S + dt)
@@ -972,7 +975,7 @@ class Detector:
         if left.tf > left._b + left._h and right.tf > right._b + right._h:  # seated (the wearer's adapted boundary)
             self._learn_seat(t_s, dt, left, right, ll, lr, still)
         else:
-            self._seat_since = self._seat_low = _INF
+            self._seat_since = _INF
         if self._stale:
             if t_s < self._fresh_from:
                 return None
@@ -1300,6 +1303,7 @@ class Detector:
         if still:
             if self._seat_since == _INF:
                 self._seat_since = t_s
+                self._seat_low = _INF  # (read only once this stillness has lasted: no other reset is needed)
             elif t_s - self._seat_since >= 0.5 * self._quiet_hold:
                 alive = not (left.dead or right.dead)
                 load = ll + lr
@@ -1307,7 +1311,6 @@ class Detector:
                     left.seat = left.tf
                     right.seat = right.tf
                     self._w_seat = load if alive else math.nan
-                    self._seat_low = _INF
                     left.seat_load = ll if alive else math.nan
                     right.seat_load = lr if alive else math.nan
                 else:
@@ -1339,7 +1342,7 @@ class Detector:
                     else:
                         self._seat_low = _INF
         else:
-            self._seat_since = self._seat_low = _INF
+            self._seat_since = _INF
 
     def _posture_held(self, t_s: float, left: _Leg, right: _Leg, load: float) -> Transition | None:
         """The posture, held ``standing_hold_s``, corrects a missed stand-up or sit-down, as it decides at start:
@@ -1702,7 +1705,7 @@ class Detector:
         self._spike_l = self._spike_r = math.nan
         self._quiet_since = _INF
         self._upright_since = _INF
-        self._seat_since = self._seat_low = _INF
+        self._seat_since = _INF
         self._upright_sit = _INF
         self._one_since = _INF
         self._left.restart(t_s, thl, ll)

@@ -699,6 +699,14 @@ static void leg_revive(td_leg *g, double t, double load) {
     g->smax = g->smin = g->tf;
 }
 
+/* _Leg.learn_noise: the encoder's noise, this reading's error against the last one and the velocity (up to
+ * TD_SPIKE_NOISE_DEG), low-passed with ae; before leg_step takes the reading */
+static void leg_learn_noise(td_leg *g, double theta, double dt, double ae) {
+    double e = theta - g->raw - g->v * dt;
+    e = e >= 0.0 ? e : -e;
+    g->en += ae * ((e < TD_SPIKE_NOISE_DEG ? e : TD_SPIKE_NOISE_DEG) - g->en);
+}
+
 static int leg_step(td_leg *g, double t, double theta, double load, double a, double inv_dt, double an) {
     double tf_old = g->tf;
     double tf = tf_old + a * (theta - tf_old);
@@ -1148,13 +1156,13 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
     if (still) {
         if (s->seat_since == INFINITY) {
             s->seat_since = t;
+            s->seat_low = INFINITY; /* read only once this stillness has lasted: no other reset is needed */
         } else if (t - s->seat_since >= 0.5 * P_QUIET_HOLD) {
             alive = !(L->dead || R->dead);
             if (L->seat != L->seat) {
                 L->seat = L->tf;
                 R->seat = R->tf;
                 s->w_seat = alive ? load : NAN;
-                s->seat_low = INFINITY;
                 L->seat_load = alive ? ll : NAN;
                 R->seat_load = alive ? lr : NAN;
             } else {
@@ -1187,7 +1195,7 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
             }
         }
     } else {
-        s->seat_since = s->seat_low = INFINITY;
+        s->seat_since = INFINITY;
     }
 }
 
@@ -1358,7 +1366,7 @@ static void td_restart(td_state *s, double t, double thl, double thr, double ll,
     s->spike_l = s->spike_r = NAN;
     s->quiet_since = INFINITY;
     s->upright_since = INFINITY;
-    s->seat_since = s->seat_low = INFINITY;
+    s->seat_since = INFINITY;
     s->upright_sit = INFINITY;
     s->one_since = INFINITY;
     leg_restart(&s->left, t, thl, ll);
@@ -1514,7 +1522,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     td_transition dummy;
     td_leg *L = &s->left, *R = &s->right;
     int ok, fine, evl, evr, lc, rc, still, bad_l, bad_r, ended, keep;
-    double dt, lim, lim_l, lim_r, ae, el, er, typ, a, an, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
+    double dt, lim, lim_l, lim_r, ae, typ, a, an, aq, inv_dt, dl, dr, step, pl, pr, ql, qr, off, dll, dlr;
     if (!out)
         out = &dummy;
     ok = -180.0 <= thl && thl <= 180.0 && -180.0 <= thr && thr <= 180.0 && td_finite(ll) && td_finite(lr);
@@ -1616,12 +1624,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
             s->en_n += 1.0;
             ae = 1.0 / s->en_n;
         }
-        el = thl - L->raw - L->v * dt;
-        er = thr - R->raw - R->v * dt;
-        el = el >= 0.0 ? el : -el;
-        er = er >= 0.0 ? er : -er;
-        L->en += ae * ((el < TD_SPIKE_NOISE_DEG ? el : TD_SPIKE_NOISE_DEG) - L->en);
-        R->en += ae * ((er < TD_SPIKE_NOISE_DEG ? er : TD_SPIKE_NOISE_DEG) - R->en);
+        leg_learn_noise(L, thl, dt, ae);
+        leg_learn_noise(R, thr, dt, ae);
     }
     s->samples++;
     typ = s->dt_typ;
@@ -1698,7 +1702,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     if (L->tf > L->b + L->h && R->tf > R->b + R->h) /* seated (the wearer's adapted boundary) */
         td_learn_seat(s, t, dt, ll, lr, still);
     else
-        s->seat_since = s->seat_low = INFINITY;
+        s->seat_since = INFINITY;
     if (s->stale) {
         if (t < s->fresh_from)
             return 0;
@@ -1769,7 +1773,7 @@ void td_set_mode(td_state *s, int mode) {
         s->pend_leg = -1;
         s->started = 1;
         s->quiet_since = s->upright_since = INFINITY; /* a standing under way does not undo it at once */
-        s->upright_sit = s->seat_since = s->seat_low = INFINITY; /* (nor a posture held: it counts from now) */
+        s->upright_sit = s->seat_since = INFINITY; /* (nor a posture held: it counts from now) */
         s->stop_t = -INFINITY;
         s->stair_own = 0; /* a stair mode given, not detected */
         s->level_seen = 0;

@@ -292,20 +292,24 @@ def _span(t: np.ndarray, a: float, b: float) -> slice:
     return slice(int(np.searchsorted(t, a, side="left")), int(np.searchsorted(t, b, side="right")))
 
 
+def _insole_span(rec: Recording, leg: str, t_start_s, t_end_s) -> tuple[float, float, np.ndarray, slice]:
+    """Validated ``(a, b)`` interval, a copy of that foot's load and the slice of its samples in ``[a, b]``."""
+    _check_rec(rec)
+    _check_leg(leg)
+    a, b = _interval(rec, t_start_s, t_end_s)
+    load = np.array(getattr(rec, _load_attr(leg)), dtype=float)
+    return a, b, load, _span(np.asarray(rec.t_s, dtype=float), a, b)
+
+
 def stuck_insole(rec: Recording, leg: str, t_start_s: float, t_end_s: float | None = None,
                  value_n: float | None = None) -> Recording:
     """That foot's load is constant from ``t_start_s`` to ``t_end_s`` (None =
     the end of the recording): ``value_n`` if given (e.g. a saturated or
     loaded reading), else the reading of the first sample at or after
     ``t_start_s``."""
-    _check_rec(rec)
-    _check_leg(leg)
-    a, b = _interval(rec, t_start_s, t_end_s)
+    a, b, load, sl = _insole_span(rec, leg, t_start_s, t_end_s)
     if value_n is not None:
         value_n = _nonneg("value_n", value_n)
-    t = np.asarray(rec.t_s, dtype=float)
-    load = np.array(getattr(rec, _load_attr(leg)), dtype=float)
-    sl = _span(t, a, b)
     v = float(load[sl.start]) if value_n is None else value_n
     load[sl] = v
     e = _entry("stuck_insole", leg, a, b, value_n=v, samples=sl.stop - sl.start,
@@ -315,12 +319,7 @@ def stuck_insole(rec: Recording, leg: str, t_start_s: float, t_end_s: float | No
 
 def zero_insole(rec: Recording, leg: str, t_start_s: float, t_end_s: float | None = None) -> Recording:
     """That foot reads 0 N from ``t_start_s`` to ``t_end_s`` (None = the end)."""
-    _check_rec(rec)
-    _check_leg(leg)
-    a, b = _interval(rec, t_start_s, t_end_s)
-    t = np.asarray(rec.t_s, dtype=float)
-    load = np.array(getattr(rec, _load_attr(leg)), dtype=float)
-    sl = _span(t, a, b)
+    a, b, load, sl = _insole_span(rec, leg, t_start_s, t_end_s)
     load[sl] = 0.0
     e = _entry("zero_insole", leg, a, b, samples=sl.stop - sl.start)
     return _with(rec, [e], **{_load_attr(leg): load})
@@ -331,15 +330,10 @@ def offset_insole(rec: Recording, leg: str, t_start_s: float, t_end_s: float | N
     """That foot reads ``offset_n`` more (less, if negative) from ``t_start_s`` to ``t_end_s`` (None = the end):
     an insole pressed in the shoe, or one whose zero was taken with weight on it.  Readings are not clipped at
     0 N: an insole's amplifier reads below zero."""
-    _check_rec(rec)
-    _check_leg(leg)
-    a, b = _interval(rec, t_start_s, t_end_s)
+    a, b, load, sl = _insole_span(rec, leg, t_start_s, t_end_s)
     off = _finite("offset_n", offset_n)
     if off == 0:
         raise ValueError("offset_n: must not be 0")
-    t = np.asarray(rec.t_s, dtype=float)
-    load = np.array(getattr(rec, _load_attr(leg)), dtype=float)
-    sl = _span(t, a, b)
     load[sl] += off
     e = _entry("offset_insole", leg, a, b, offset_n=off, samples=sl.stop - sl.start)
     return _with(rec, [e], **{_load_attr(leg): load})
