@@ -1422,15 +1422,21 @@ def test_a_descent_fires_at_the_trailing_toe_off_within_the_confirmation_window(
     assert det.mode_reason == f"icf2 at {late.leg} HS, confirmed at {'right' if late.leg == 'left' else 'left'} toe-off"
 
 
-@pytest.mark.parametrize("name, fault, t0, t1, start, stop", [
+@pytest.mark.parametrize("name, fault, t0, t1, start, stop, how", [
     # a zero left insole since 33.25 s: the first descent step's ICF-2 (13.3 deg) was short of the old 3 deg
-    # margin over the cut, so W->SD came a step late (72.2 -> 73.35 s, 2.2 s after the label)
-    ("S5000-28", "zero_insole", 33.25, 77.59, 71.13, 74.06),
+    # margin over the cut, so W->SD came a step late (72.2 -> 73.35 s, 2.2 s after the label); the left foot leads
+    # that descent, and the right foot's toe-off before that heel strike now finds it (71.71 s, 0.58 s after the
+    # label: _dead_lead_descent) where the other thigh leaving its stance did (72.21 s)
+    ("S5000-28", "zero_insole", 33.25, 77.59, 71.13, 74.06, "(left insole dead, its thigh 19.3 deg below its swing "
+                                                            "peak; right thigh 14 deg at the toe-off)"),
     # a stuck left insole since 37.23 s: a stopping step at 63.3 s (ICF-2 13.64 deg) cleared that margin by 0.04
-    ("S5000-20", "stuck_insole", 37.23, 86.87, 53.25, 56.82),
+    # (the left foot leads there too: found at the right toe-off, 53.8 s, by _dead_lead_descent; a dead trailing
+    # leg's thigh confirming the W->SD is test_with_the_leading_insole_dead_a_descent_fires_at_the_trailing_toe_off)
+    ("S5000-20", "stuck_insole", 37.23, 86.87, 53.25, 56.82, "(left insole dead, its thigh 21.9 deg below its swing "
+                                                            "peak; right thigh 11 deg at the toe-off)"),
 ])
 def test_with_the_other_insole_dead_a_descent_waits_for_the_other_thigh_to_leave_its_stance(
-        name, fault, t0, t1, start, stop):
+        name, fault, t0, t1, start, stop, how):
     """A dead insole has no toe-off to wait for; its thigh has: the trailing leg leaving the upper step flexes
     (2.6-27 deg within the window, synthetic and Camargo), a stance leg after a stopping step stands still."""
     from transition_detector import faults as F
@@ -1445,7 +1451,61 @@ def test_with_the_other_insole_dead_a_descent_waits_for_the_other_thigh_to_leave
         if det.update(*row) is not None and det.mode is Mode.STAIR_DESCENT and row[0] > start:
             break
     assert row[0] - start < 1.5
-    assert det.mode_reason.endswith("confirmed at left thigh leaving its stance (insole dead)")
+    assert det.mode_reason.endswith(how), det.mode_reason
+
+
+@pytest.mark.parametrize("fault", ["zero_insole", "stuck_insole"])
+def test_with_the_leading_insole_dead_a_descent_fires_at_the_trailing_toe_off(fault):
+    """S1000-01's first descent step (21.73 s) leads with the left foot, its insole dead: that heel strike cannot
+    show, so W->SD waited for the right foot's next heel strike, a step late (1.16 s after the label).  The right
+    foot leaves the upper step 0.6 s after the label, its thigh flexed over it, the left thigh dropped from its
+    swing's peak by more than the W->SD cut: W->SD there, as a live insole's heel strike would have confirmed."""
+    import itertools
+
+    from transition_detector.sources import synthetic_population
+
+    rec = next(itertools.islice(synthetic_population(2, seed=1000), 1, None))
+    (t_sd,) = [c.t_s for c in rec.changes() if c.target is Mode.STAIR_DESCENT and 21.0 < c.t_s < 22.5]
+    bad = getattr(faults, fault)(rec, "left", t_sd - 6.0, t_sd + 6.0)
+    det = Detector.from_yaml()
+    fired = None
+    for row in bad.rows():
+        tr = det.update(*row)
+        if tr is not None and tr.target is Mode.STAIR_DESCENT and row[0] > t_sd - 1.0:
+            fired = tr
+            break
+    assert fired is not None and fired.leg == "left" and fired.feature == "icf2", fired
+    assert 0.3 < fired.t_s - t_sd < 0.8, fired
+    assert "left insole dead" in det.mode_reason and det.active_faults == (f"insole_left_{fault.split('_')[0]}",)
+    right = bad.load_right_n
+    i = int(np.searchsorted(bad.t_s, fired.t_s))
+    assert right[i - 1] >= 20.0 > right[i]  # the right foot's toe-off
+    trs = [tr.name for tr in replay(bad, Detector.from_yaml()).transitions if t_sd - 6.0 < tr.t_s < t_sd + 6.0]
+    assert trs == [c.name for c in bad.changes() if t_sd - 6.0 < c.t_s < t_sd + 6.0]
+    # the trailing (right) insole dead instead: the left heel strike shows, and the right thigh leaving its stance
+    # confirms it, as before
+    det = Detector.from_yaml()
+    for row in getattr(faults, fault)(rec, "right", t_sd - 6.0, t_sd + 6.0).rows():
+        tr = det.update(*row)
+        if tr is not None and tr.target is Mode.STAIR_DESCENT and row[0] > t_sd - 1.0:
+            break
+    assert 0.3 < tr.t_s - t_sd < 0.8 and tr.leg == "left", tr
+    assert det.mode_reason == "icf2 at left HS, confirmed at right thigh leaving its stance (insole dead)"
+
+
+def test_a_level_toe_off_beside_a_dead_insole_is_no_descent():
+    """The other way round: on level ground and ramps a live foot leaves the ground with its thigh near or behind
+    standing (beside a dead insole at most +7 deg over 26 000 toe-offs, synthetic seeds 1000 and 5000; 7.9 on the
+    Camargo trials' kinematic contacts), short of the 10 deg of a trailing foot leaving a stair: a dead insole
+    over a whole level recording, fast and slow walking, ramps and stops, adds no W->SD."""
+    from transition_detector.synth import parse_course
+
+    course = parse_course("stand:2,walk:30,walk_fast:20,stand:1,walk_slow:10,ramp_down:8,ramp_up:8,walk:10,stand:2")
+    rec = simulate(course, Subject(name="level", rate_hz=200.0), seed=3)
+    for leg in ("left", "right"):
+        for fault in ("zero_insole", "stuck_insole"):
+            bad = getattr(faults, fault)(rec, leg, 3.0, rec.t_s[-1])
+            assert not [tr for tr in replay(bad, Detector.from_yaml()).transitions], (leg, fault)
 
 
 def test_a_wobble_just_after_toe_off_is_not_the_swings_flexion_peak():

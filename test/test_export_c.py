@@ -648,3 +648,13 @@ def test_a_noisy_ascent_whose_swing_starts_flexing_is_the_same(lib, seed):
                          synth.Subject(name="a", rate_hz=200.0, noise_deg=1.5), seed=seed)
     trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "noisy ascent")
     assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]
+
+
+@pytest.mark.parametrize("leg", ["left", "right"])
+def test_a_descent_led_by_a_dead_insole_is_the_same(lib, leg):
+    import itertools
+
+    rec = next(itertools.islice(sources.synthetic_population(2, seed=1000), 1, None))  # S1000-01
+    bad = faults.zero_insole(rec, leg, 15.7, 33.9)  # its two descents, each leg leading one
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead through two descents")
+    assert any(t[2] == int(Mode.STAIR_DESCENT) and t[4] == FEATURE_IDS["icf2"] for t in trs)

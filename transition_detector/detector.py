@@ -104,6 +104,7 @@ _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing 
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
 # trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
 _DEAD_TO_RISE_DEG = 2.0
+_DEAD_LEAD_TO_DEG = 10.0  # a trailing foot leaving a stair: its thigh this far flexed (level toe-offs: 7.9 at most)
 # ... and so is that thigh's rise while its insole has not moved for this long (an insole that sticks while the W->SD
 # waits is not named yet; a live foot's load moves all through a stance, and a contact switch's toe-off comes anyway)
 _STILL_LOAD_S = 0.1
@@ -600,6 +601,8 @@ class Detector:
         self._rules = {m: tuple(r + (r[4].cut_ends(),
                                      {lg: f"{r[1]} at {lg} {_KIND_NAME[r[0]]}" for lg in ("left", "right")})
                                 for r in rs) for m, rs in rules.items()}
+        # the W->SD rule, for a first descent step whose heel strike cannot show (_dead_lead_descent)
+        self._sd_rule = next((r for r in self._rules[Mode.WALK] if r[3] is Mode.STAIR_DESCENT and r[1] == "icf2"), None)
         # walking-side cuts the adaptation keeps the wearer's own level steps clear of
         self._walk_cuts = {}
         for spec in TRANSITIONS:
@@ -1051,7 +1054,30 @@ class Detector:
             leg, other = (left, right) if evl & _TO else (right, left)
             if other.unseen_since(leg.t_hs):  # the other foot's heel strikes unseen in the stance this toe-off ends
                 return self._level_toe_off(t_s, leg)
+        if self._mode is Mode.WALK and (evl | evr) & _TO and self._sd_rule is not None:
+            leg, other = (left, right) if evl & _TO else (right, left)
+            if other.dead and not leg.dead:
+                return self._dead_lead_descent(t_s, leg, other)
         return None
+
+    def _dead_lead_descent(self, t_s: float, leg: _Leg, other: _Leg) -> Transition | None:
+        """In walk, with the other insole dead, a first descent step's heel strike cannot show: it is read at this
+        (live) foot's toe-off, which in a descent follows the leading foot's landing within 0.2 s.  The trailing foot
+        leaves the upper step with its thigh flexed over it (``_DEAD_LEAD_TO_DEG`` or more above standing), and the
+        dead leg's thigh has dropped from its swing's peak (taken in this foot's stance) by the W->SD cut on ICF-2:
+        W->SD now, where a live leading insole's heel strike would have fired it, at the same toe-off."""
+        if other.mhf_done or not other.t_swing > leg.t_hs or (self._one_step and other.t_swing <= self._t_last):
+            return None  # (a dead leg's extension after its peak starts its next swing: t_swing, mhf_done False)
+        to = (leg.theta_to - leg.ref) / self._scale
+        if not to >= _DEAD_LEAD_TO_DEG:
+            return None
+        x = (other.theta_mhf - other.tf) / self._scale
+        _bit, feature, decide, _target, _cfg, _gates, ends, _reasons = self._sd_rule
+        if not decide(x):
+            return None
+        return self._fire(t_s, Mode.STAIR_DESCENT, other.name, feature, x, nearest_end(ends, x),
+                          f"walk_to_stair_descent at {leg.name} toe-off ({other.name} insole dead, its thigh "
+                          f"{x:.1f} deg below its swing peak; {leg.name} thigh {to:.0f} deg at the toe-off)")
 
     def _contra_left(self, t_s: float, other: _Leg) -> float:
         """In a descent, the other thigh at a heel strike whose other foot left the ground just before it (within

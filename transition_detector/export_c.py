@@ -617,6 +617,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
+#define TD_DEAD_LEAD_TO_DEG 10.0 /* detector._DEAD_LEAD_TO_DEG */
 #define TD_STILL_LOAD_S 0.1 /* detector._STILL_LOAD_S */
 #define TD_LOADED_FAULT_S 0.4 /* detector._LOADED_FAULT_S */
 #define TD_STANDING_SPLIT_DEG 10.0 /* detector._STANDING_SPLIT_DEG */
@@ -981,6 +982,23 @@ static int td_stair_step(td_state *s, double t, const td_leg *g, int leg, td_tra
     if (x >= P_STAIR_HS && td_feature(s, g, TD_F_ICF1) > P_STAIR_NEAR && c == c) /* (NaN: no supporting thigh) */
         return td_fire(s, t, TD_STAIR_ASCENT, leg, TD_F_HS_ANGLE, x, P_STAIR_HS, out);
     return 0;
+}
+
+/* Detector._dead_lead_descent: in walk, with the other insole dead, a live foot leaving a stair with its thigh flexed
+   TD_DEAD_LEAD_TO_DEG or more while the dead leg's thigh has dropped from its swing's peak (taken in this stance) by
+   the W->SD cut on ICF-2 is W->SD (its heel strike could not show); o: the dead leg, oleg its side */
+static int td_dead_lead_descent(td_state *s, double t, const td_leg *g, const td_leg *o, int oleg,
+                                td_transition *out) {
+    double to, x;
+    if (o->mhf_done || !(o->t_swing > g->t_hs) || (P_ONE_STEP && o->t_swing <= s->t_last))
+        return 0;
+    to = (g->theta_to - g->ref) / s->scale;
+    if (!(to >= TD_DEAD_LEAD_TO_DEG))
+        return 0;
+    x = (o->theta_mhf - o->tf) / s->scale;
+    if (!dec_walk_to_stair_descent(x))
+        return 0;
+    return td_fire(s, t, TD_STAIR_DESCENT, oleg, TD_F_ICF2, x, near_walk_to_stair_descent(x), out);
 }
 
 /* _Detector._level_toe_off: in a descent, a foot leaving the ground with its thigh behind is a level step */
@@ -1759,6 +1777,11 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (evl & TD_TO)
             return leg_unseen_since(R, L->t_hs) ? td_level_toe_off(s, t, L, TD_LEFT, out) : 0;
         return leg_unseen_since(L, R->t_hs) ? td_level_toe_off(s, t, R, TD_RIGHT, out) : 0;
+    }
+    if (s->mode == TD_WALK && ((evl | evr) & TD_TO)) { /* Detector._dead_lead_descent */
+        if (evl & TD_TO)
+            return R->dead && !L->dead ? td_dead_lead_descent(s, t, L, R, TD_RIGHT, out) : 0;
+        return L->dead && !R->dead ? td_dead_lead_descent(s, t, R, L, TD_LEFT, out) : 0;
     }
     return 0;
 }
