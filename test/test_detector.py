@@ -738,6 +738,31 @@ def test_a_seated_load_first_learnt_in_a_slow_sit_down_is_learnt_again_once_the_
     assert trs[1].feature == "foot_load" and seat_off - 0.3 <= trs[1].t_s <= seat_off + 0.05, (trs[1], seat_off)
 
 
+def test_a_slow_sit_down_led_by_one_thigh_is_read_at_the_leading_thigh_s_onset():
+    """helper-32's sit-downs lead with one thigh by 0.1-0.4 s; over 3 s the onset rule waited for the second thigh to
+    reach sit_onset_deg as well, and 6 of 64 slow ones came past the 1.5 s window.  With the right thigh 0.25 s behind,
+    W->S now comes as the left one passes 15 deg above standing (20 deg), the right on its way (half of it)."""
+    import numpy as np
+    from conftest import slow_sit_and_rise
+
+    rows, _ = slow_sit_and_rise()
+    t = np.array([r[0] for r in rows])
+    right = np.array([r[2] for r in rows])
+    lagged = np.interp(t - 0.25, t, right)
+    down = (t >= 3.0) & (t <= 6.6)
+    rows = [(r[0], r[1], lagged[i] if down[i] else r[2], r[3], r[4]) for i, r in enumerate(rows)]
+    det = Detector.from_yaml()
+    for row in rows:
+        tr = det.update(*row)
+        if tr is not None:
+            break
+    assert tr.name == "walk_to_sit" and tr.leg == "left", tr
+    ref_l, ref_r = det.standing_angles()
+    assert row[1] - ref_l >= 15.0 and 7.5 <= row[2] - ref_r < 15.0, row  # the left past the onset, the right half-way
+    t_left = t[np.flatnonzero((t > 3.0) & (np.array([r[1] for r in rows]) - ref_l >= 15.0))[0]]
+    assert tr.t_s - t_left < 0.05, (tr.t_s, t_left)
+
+
 def test_contact_switches_are_not_named_stuck_after_a_sitting_and_the_flight_after_it_starts_on_time():
     """Contact switches read a constant load from the sit-down to the first step after standing up.  The
     sitting's flexion counted as the swing that must move a live insole, so once the wearer stood still both
@@ -1140,10 +1165,10 @@ def test_an_insole_that_reads_again_mid_stance_gives_no_heel_strike():
 #: leg and feature that decided it.  A change in any filter, event or rule moves one of them: update this
 #: only with a reason (docs/RESULTS.md), as the golden bag (make bags).
 DEMO_TRANSITIONS = [
-    (510, "walk_to_sit", "right", "icf3"), (1580, "sit_to_walk", "left", "icf3"),
+    (501, "walk_to_sit", "left", "icf3"), (1580, "sit_to_walk", "left", "icf3"),
     (2555, "walk_to_stair_ascent", "left", "icf1"), (3479, "stair_ascent_to_walk", "right", "contra_hs"),
     (6116, "walk_to_stair_descent", "left", "icf2"), (6894, "stair_descent_to_walk", "right", "contra_hs"),
-    (8387, "walk_to_sit", "right", "icf3"), (9290, "sit_to_walk", "left", "icf3"),
+    (8380, "walk_to_sit", "left", "icf3"), (9290, "sit_to_walk", "left", "icf3"),
 ]
 
 

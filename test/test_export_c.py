@@ -658,3 +658,14 @@ def test_a_descent_led_by_a_dead_insole_is_the_same(lib, leg):
     bad = faults.zero_insole(rec, leg, 15.7, 33.9)  # its two descents, each leg leading one
     trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead through two descents")
     assert any(t[2] == int(Mode.STAIR_DESCENT) and t[4] == FEATURE_IDS["icf2"] for t in trs)
+
+
+def test_a_slow_sit_down_led_by_one_thigh_is_the_same(lib):
+    from conftest import slow_sit_and_rise
+
+    rows, _ = slow_sit_and_rise()
+    t = np.array([r[0] for r in rows])
+    lagged = np.interp(t - 0.25, t, np.array([r[2] for r in rows]))
+    rows = [(r[0], r[1], lagged[i] if 3.0 <= r[0] <= 6.6 else r[2], r[3], r[4]) for i, r in enumerate(rows)]
+    trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "a slow sit-down led by the left thigh")
+    assert [t[2] for t in trs][:1] == [int(Mode.SIT)]

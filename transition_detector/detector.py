@@ -70,6 +70,10 @@ _SWING_NOISE_K = 6.0
 _SWING_NOISE_TAU_S = 0.1
 _RISE = 8  # internal: the thigh left the learnt seated angle (becomes a CROSS after gating)
 _SINK = 32  # internal: the thigh flexed sit_onset_deg above its standing angle (a sit-down's CROSS after gating)
+# at a sit-down's onset (one thigh sit_onset_deg above standing) the other thigh has flexed this fraction of it
+# (helper-32's sit-downs: one thigh 0.1-0.4 s ahead; waiting for both at 15 deg left 6 of 64 slow ones past 1.5 s)
+_SINK_OTHER_FRAC = 0.5
+_SINK_LOAD_FRAC = 0.2  # ... with both feet carrying this fraction of the standing load (sitting down: 0.4-0.6 each)
 _TO = 16  # internal: toe-off (the foot's load fell below contact_off_n after a stance)
 #: A stamp this far before the previous one is a clock step (``clock_jump``), not a late sample
 #: (``time_not_increasing``); fixed, so that bridging longer gaps (``max_gap_s``) leaves it alone.
@@ -207,7 +211,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
-        "seat_load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "sw_t0", "preload", "nm", "nd", "en",
+        "seat_load", "load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "sw_t0", "preload", "nm", "nd", "en",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -225,6 +229,7 @@ class _Leg:
         self.ref = cfg.standing_default_deg if cfg.standing_reference else 0.0
         self.seat = math.nan
         self.seat_load = math.nan  # this foot's load seated still (learnt each sitting), N
+        self.load = 0.0  # this foot's load at the last sample, N
         self.nm = self.nd = 0.0  # this insole's swing readings: their mean and mean absolute deviation, N
         self.en = 0.0  # this encoder's noise: the mean absolute error of predicting a sample from the last, deg
         self.restart(0.0, 0.0, 0.0)
@@ -314,6 +319,7 @@ class _Leg:
         self.tf = tf
         self.v = v
         self.raw = theta
+        self.load = load
         ev = 0
         over = load >= self._on
         if self.dead:
@@ -1229,8 +1235,15 @@ class Detector:
         uncrossing the legs does not).  A rise becomes a CROSS event."""
         cross = ev & _CROSS
         rise = ev & _RISE
-        # (a sit-down's onset: above the standing angles this wearer stood at; the 5 deg default is no reference)
-        sink = ev & _SINK and self._mode is Mode.WALK and not self._ref_new and other.tf >= other.ref + other._onset
+        # (a sit-down's onset: above the standing angles this wearer stood at; the 5 deg default is no reference; the
+        # other thigh flexed _SINK_OTHER_FRAC of the way, both feet carrying _SINK_LOAD_FRAC of the standing load: one
+        # thigh may lead a slow sit-down by 0.1-0.4 s.  Else both the whole way: beside a dead insole, which reads "may
+        # be loaded", or a preloaded one, which reads loaded in swing, a descent's stance thigh flexes at 60 deg/s as
+        # the body is lowered while the other leg swings forward)
+        wt = self._w_stand
+        half = not (leg.dead or other.dead) and leg.load >= _SINK_LOAD_FRAC * wt and other.load >= _SINK_LOAD_FRAC * wt
+        sink = ev & _SINK and self._mode is Mode.WALK and not self._ref_new \
+            and other.tf >= other.ref + (_SINK_OTHER_FRAC * other._onset if half else other._onset)
         ev &= ~(_CROSS | _RISE | _SINK)
         if not (cross or rise or sink):
             return ev

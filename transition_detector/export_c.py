@@ -499,6 +499,7 @@ typedef struct {
     int was_on; /* the last sample's load read at or over P_ON */
     int stance_moved; /* this stance's load moved between two loaded readings */
     double lmax; /* the largest load read since the restart */
+    double load; /* this foot's load at the last sample, N */
     double seat_load; /* this foot's load seated still (learnt each sitting), N */
     double sw_lo, sw_hi, sw_lift; /* lowest, highest angle since the other foot's heel strike; largest rise */
     double sw_t0; /* that heel strike's time */
@@ -618,6 +619,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
 #define TD_DEAD_LEAD_TO_DEG 10.0 /* detector._DEAD_LEAD_TO_DEG */
+#define TD_SINK_OTHER_FRAC 0.5 /* detector._SINK_OTHER_FRAC */
+#define TD_SINK_LOAD_FRAC 0.2 /* detector._SINK_LOAD_FRAC */
 #define TD_STILL_LOAD_S 0.1 /* detector._STILL_LOAD_S */
 #define TD_LOADED_FAULT_S 0.4 /* detector._LOADED_FAULT_S */
 #define TD_STANDING_SPLIT_DEG 10.0 /* detector._STANDING_SPLIT_DEG */
@@ -720,6 +723,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
     g->tf = tf;
     g->v = v;
     g->raw = theta;
+    g->load = load;
     if (g->dead) {
         if (!g->mhf_done) {
             if (tf > g->smax || (v < 0.0 && !g->fast)) /* follow the extension down to the swing's start */
@@ -1075,7 +1079,10 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
 
 static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, const td_leg *o, double load) {
     int cross = ev & TD_CROSS, rise = ev & TD_RISE;
-    int sink = (ev & TD_SINK) && s->mode == TD_WALK && !s->ref_new && o->tf >= o->ref + P_ONSET;
+    int half = !(g->dead || o->dead) && g->load >= TD_SINK_LOAD_FRAC * s->w_stand &&  /* (Detector._gate_cross: */
+               o->load >= TD_SINK_LOAD_FRAC * s->w_stand;  /* half the onset, both feet carrying weight) */
+    int sink = (ev & TD_SINK) && s->mode == TD_WALK && !s->ref_new &&
+               o->tf >= o->ref + (half ? TD_SINK_OTHER_FRAC : 1.0) * P_ONSET;
     double d, a, b;
     int dead = g->dead || o->dead, follows;
     ev &= ~(TD_CROSS | TD_RISE | TD_SINK);

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 54955025402
+    nanoseconds: 57488557725
   files:
   - duration:
-      nanoseconds: 54955025402
-    message_count: 29966
+      nanoseconds: 57488557725
+    message_count: 29971
     path: part_0000.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797477847764442165
-  message_count: 29966
+      nanoseconds_since_epoch: 1797496032215239285
+  message_count: 29971
   relative_file_paths:
   - part_0000.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797477847764442165
+    nanoseconds_since_epoch: 1797496032215239285
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 9923
@@ -203,7 +203,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 162
+  - message_count: 167
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
