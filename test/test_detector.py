@@ -763,6 +763,21 @@ def test_a_slow_sit_down_led_by_one_thigh_is_read_at_the_leading_thigh_s_onset()
     assert tr.t_s - t_left < 0.05, (tr.t_s, t_left)
 
 
+@pytest.mark.parametrize("seed, lag_s", [(0, 0.3), (0, 0.5), (1, 0.5), (3, 0.7)])
+def test_a_seated_thigh_beside_a_dead_insole_is_no_stair_swing(seed, lag_s):
+    """A sit-down whose right thigh follows 0.3-0.7 s late, its insole reading zero: the seated left thigh's peak was
+    read as a swing's MHF (ICF-1 70 deg and more) and gave W->SA, the sitting then lost to 6 s of stair assistance
+    (helper-32's sit_059 and sit_061 did the same).  A stair swing peaks with the other thigh on the step below,
+    near vertical (12.8 deg at most at every stair entry of the synthetic and independent stairs); past the sit
+    boundary it is seated."""
+    from conftest import late_following_sit
+
+    rec, _ = late_following_sit(seed, lag_s)
+    bad = faults.zero_insole(rec, "right", 3.0, float(rec.t_s[-1]))
+    names = [tr.name for tr in replay(bad, Detector.from_yaml()).transitions]
+    assert "walk_to_stair_ascent" not in names and "stair_ascent_to_walk" not in names, names
+
+
 def test_contact_switches_are_not_named_stuck_after_a_sitting_and_the_flight_after_it_starts_on_time():
     """Contact switches read a constant load from the sit-down to the first step after standing up.  The
     sitting's flexion counted as the swing that must move a live insole, so once the wearer stood still both

@@ -669,3 +669,12 @@ def test_a_slow_sit_down_led_by_one_thigh_is_the_same(lib):
     rows = [(r[0], r[1], lagged[i] if 3.0 <= r[0] <= 6.6 else r[2], r[3], r[4]) for i, r in enumerate(rows)]
     trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "a slow sit-down led by the left thigh")
     assert [t[2] for t in trs][:1] == [int(Mode.SIT)]
+
+
+def test_a_seated_thigh_beside_a_dead_insole_is_the_same(lib):
+    from conftest import late_following_sit
+
+    rec, _ = late_following_sit(0, 0.5)
+    bad = faults.zero_insole(rec, "right", 3.0, float(rec.t_s[-1]))
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "a sit-down beside a dead insole")
+    assert int(Mode.STAIR_ASCENT) not in [t[2] for t in trs]

@@ -1529,9 +1529,13 @@ class Detector:
                         # above its toe-off, so a live leg's event itself keeps the stance's lowest angle as its
                         # reference (a dead leg's thigh-only peak already needs this rise)
                         continue
-                    if target is Mode.STAIR_ASCENT and bit == _MHF and self._sa_other != _INF:
+                    if target is Mode.STAIR_ASCENT and bit == _MHF:
                         o = self._right if leg is self._left else self._left
-                        if o.vs > self._sa_other or not (o.contact or o.dead):
+                        # (the other thigh past the sit boundary is seated, not standing on the step below: at every
+                        # stair entry of the synthetic and independent stairs it stood at 12.8 deg at most; a sit-down
+                        # beside a dead insole read the seated thigh's peak as a swing's, ICF-1 70-82 deg)
+                        if o.tf > o._b or self._sa_other != _INF and (o.vs > self._sa_other
+                                                                       or not (o.contact or o.dead)):
                             continue
                     cut = nearest_end(ends, x)
                     if target is Mode.STAIR_DESCENT and self._confirm > 0.0 and self._hold_descent(

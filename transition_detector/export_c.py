@@ -948,10 +948,12 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
 
 /* Detector._decide: W->SA at an MHF only while the other foot is down (or its insole dead) and its thigh (the slow
    velocity) moves forward no faster than P_SA_OTHER (a stair swing peaks while the other leg lifts the body, its
-   thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging) */
+   thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging), and
+   never with the other thigh past the sit boundary (seated) */
 static int td_other_supports(const td_state *s, const td_leg *g) {
     const td_leg *o = g == &s->left ? &s->right : &s->left;
-    return P_SA_OTHER == INFINITY || (!(o->vs > P_SA_OTHER) && (o->contact || o->dead));
+    return !(o->tf > o->b) && /* (and not seated: Detector._decide) */
+           (P_SA_OTHER == INFINITY || (!(o->vs > P_SA_OTHER) && (o->contact || o->dead)));
 }
 
 static int td_decide(td_state *s, const td_leg *g, int leg, int ev, double t, td_transition *out) {
