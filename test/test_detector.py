@@ -1546,6 +1546,15 @@ def test_a_level_toe_off_beside_a_dead_insole_is_no_descent():
         for fault in ("zero_insole", "stuck_insole"):
             bad = getattr(faults, fault)(rec, leg, 3.0, rec.t_s[-1])
             assert not [tr for tr in replay(bad, Detector.from_yaml()).transitions], (leg, fault)
+    # a toe-off read 100-150 ms late finds the thigh already swinging forward past 10 deg (helper-34's probe:
+    # 8-14 false W->SD per such recording), but the stance before it went back 15-25 deg behind standing, as no
+    # trailing stance on a stair does
+    for shift in (0.10, 0.15):
+        late = faults.shift_contacts(rec, shift)
+        for leg in ("left", "right"):
+            bad = faults.zero_insole(late, leg, 3.0, rec.t_s[-1])
+            names = [tr.name for tr in replay(bad, Detector.from_yaml()).transitions]
+            assert "walk_to_stair_descent" not in names, (shift, leg, names)
 
 
 def test_a_wobble_just_after_toe_off_is_not_the_swings_flexion_peak():

@@ -109,6 +109,9 @@ _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing 
 # trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
 _DEAD_TO_RISE_DEG = 2.0
 _DEAD_LEAD_TO_DEG = 10.0  # a trailing foot leaving a stair: its thigh this far flexed (level toe-offs: 7.9 at most)
+# ... after a stance whose thigh went back no further than this behind standing (a trailing stance on the upper step:
+# -9.8 deg at the lowest, synthetic and helper-30's stairs; a level stance goes back 15-25 deg)
+_DEAD_LEAD_STANCE_MIN_DEG = -10.0
 # ... and so is that thigh's rise while its insole has not moved for this long (an insole that sticks while the W->SD
 # waits is not named yet; a live foot's load moves all through a stance, and a contact switch's toe-off comes anyway)
 _STILL_LOAD_S = 0.1
@@ -1069,14 +1072,17 @@ class Detector:
     def _dead_lead_descent(self, t_s: float, leg: _Leg, other: _Leg) -> Transition | None:
         """In walk, with the other insole dead, a first descent step's heel strike cannot show: it is read at this
         (live) foot's toe-off, which in a descent follows the leading foot's landing within 0.2 s.  The trailing foot
-        leaves the upper step with its thigh flexed over it (``_DEAD_LEAD_TO_DEG`` or more above standing), and the
-        dead leg's thigh has dropped from its swing's peak (taken in this foot's stance) by the W->SD cut on ICF-2:
-        W->SD now, where a live leading insole's heel strike would have fired it, at the same toe-off."""
+        leaves the upper step with its thigh flexed over it (``_DEAD_LEAD_TO_DEG`` or more above standing), after a
+        stance that never went back past ``_DEAD_LEAD_STANCE_MIN_DEG`` (a level stance goes back 15-25 deg, and its
+        toe-off read 50-150 ms late finds the thigh already swinging forward past 10 deg), and the dead leg's thigh
+        has dropped from its swing's peak (taken in this foot's stance) by the W->SD cut on ICF-2: W->SD now, where a
+        live leading insole's heel strike would have fired it, at the same toe-off."""
         if other.mhf_done or not other.t_swing > leg.t_hs or (self._one_step and other.t_swing <= self._t_last):
             return None  # (a dead leg's extension after its peak starts its next swing: t_swing, mhf_done False)
         to = (leg.theta_to - leg.ref) / self._scale
-        if not to >= _DEAD_LEAD_TO_DEG:
-            return None
+        if not to >= _DEAD_LEAD_TO_DEG or (leg.smin - leg.ref) / self._scale < _DEAD_LEAD_STANCE_MIN_DEG:
+            return None  # (its stance went back no further than that: a toe-off read late, the thigh already
+            # swinging forward, reads flexed too, but its stance went back 15-25 deg behind standing)
         x = (other.theta_mhf - other.tf) / self._scale
         _bit, feature, decide, _target, _cfg, _gates, ends, _reasons = self._sd_rule
         if not decide(x):

@@ -619,6 +619,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
 #define TD_DEAD_LEAD_TO_DEG 10.0 /* detector._DEAD_LEAD_TO_DEG */
+#define TD_DEAD_LEAD_STANCE_MIN_DEG (-10.0) /* detector._DEAD_LEAD_STANCE_MIN_DEG */
 #define TD_SINK_OTHER_FRAC 0.5 /* detector._SINK_OTHER_FRAC */
 #define TD_SINK_LOAD_FRAC 0.2 /* detector._SINK_LOAD_FRAC */
 #define TD_STILL_LOAD_S 0.1 /* detector._STILL_LOAD_S */
@@ -991,15 +992,16 @@ static int td_stair_step(td_state *s, double t, const td_leg *g, int leg, td_tra
 }
 
 /* Detector._dead_lead_descent: in walk, with the other insole dead, a live foot leaving a stair with its thigh flexed
-   TD_DEAD_LEAD_TO_DEG or more while the dead leg's thigh has dropped from its swing's peak (taken in this stance) by
-   the W->SD cut on ICF-2 is W->SD (its heel strike could not show); o: the dead leg, oleg its side */
+   TD_DEAD_LEAD_TO_DEG or more, its stance back no further than TD_DEAD_LEAD_STANCE_MIN_DEG, while the dead leg's
+   thigh has dropped from its swing's peak (taken in this stance) by the W->SD cut on ICF-2 is W->SD (its heel strike
+   could not show); o: the dead leg, oleg its side */
 static int td_dead_lead_descent(td_state *s, double t, const td_leg *g, const td_leg *o, int oleg,
                                 td_transition *out) {
     double to, x;
     if (o->mhf_done || !(o->t_swing > g->t_hs) || (P_ONE_STEP && o->t_swing <= s->t_last))
         return 0;
     to = (g->theta_to - g->ref) / s->scale;
-    if (!(to >= TD_DEAD_LEAD_TO_DEG))
+    if (!(to >= TD_DEAD_LEAD_TO_DEG) || (g->smin - g->ref) / s->scale < TD_DEAD_LEAD_STANCE_MIN_DEG)
         return 0;
     x = (o->theta_mhf - o->tf) / s->scale;
     if (!dec_walk_to_stair_descent(x))
