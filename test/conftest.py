@@ -227,3 +227,14 @@ def slow_sit_and_rise(fs: float = 200.0):
             rows.append((t, a + w, a - w, 0.5 * f + 2.0 * w, 0.5 * f - 2.0 * w))
             t += dt
     return rows, seat_off
+
+
+def slow_sit_led_by_left(lag_s: float = 0.25):
+    """:func:`slow_sit_and_rise` with the right thigh following the left ``lag_s`` late through the sit-down
+    (3.0-6.6 s): the rows."""
+    import numpy as np
+
+    rows, _ = slow_sit_and_rise()
+    t = np.array([r[0] for r in rows])
+    lagged = np.interp(t - lag_s, t, np.array([r[2] for r in rows]))
+    return [(r[0], r[1], lagged[i] if 3.0 <= r[0] <= 6.6 else r[2], r[3], r[4]) for i, r in enumerate(rows)]

@@ -742,15 +742,10 @@ def test_a_slow_sit_down_led_by_one_thigh_is_read_at_the_leading_thigh_s_onset()
     """helper-32's sit-downs lead with one thigh by 0.1-0.4 s; over 3 s the onset rule waited for the second thigh to
     reach sit_onset_deg as well, and 6 of 64 slow ones came past the 1.5 s window.  With the right thigh 0.25 s behind,
     W->S now comes as the left one passes 15 deg above standing (20 deg), the right on its way (half of it)."""
-    import numpy as np
-    from conftest import slow_sit_and_rise
+    from conftest import slow_sit_led_by_left
 
-    rows, _ = slow_sit_and_rise()
+    rows = slow_sit_led_by_left(0.25)
     t = np.array([r[0] for r in rows])
-    right = np.array([r[2] for r in rows])
-    lagged = np.interp(t - 0.25, t, right)
-    down = (t >= 3.0) & (t <= 6.6)
-    rows = [(r[0], r[1], lagged[i] if down[i] else r[2], r[3], r[4]) for i, r in enumerate(rows)]
     det = Detector.from_yaml()
     for row in rows:
         tr = det.update(*row)

@@ -661,13 +661,9 @@ def test_a_descent_led_by_a_dead_insole_is_the_same(lib, leg):
 
 
 def test_a_slow_sit_down_led_by_one_thigh_is_the_same(lib):
-    from conftest import slow_sit_and_rise
+    from conftest import slow_sit_led_by_left
 
-    rows, _ = slow_sit_and_rise()
-    t = np.array([r[0] for r in rows])
-    lagged = np.interp(t - 0.25, t, np.array([r[2] for r in rows]))
-    rows = [(r[0], r[1], lagged[i] if 3.0 <= r[0] <= 6.6 else r[2], r[3], r[4]) for i, r in enumerate(rows)]
-    trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "a slow sit-down led by the left thigh")
+    trs = _assert_same(slow_sit_led_by_left(0.25), Detector.from_yaml(), CDetector(lib), "a slow sit-down led by the left thigh")
     assert [t[2] for t in trs][:1] == [int(Mode.SIT)]
 
 

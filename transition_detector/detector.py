@@ -1246,10 +1246,11 @@ class Detector:
         # thigh may lead a slow sit-down by 0.1-0.4 s.  Else both the whole way: beside a dead insole, which reads "may
         # be loaded", or a preloaded one, which reads loaded in swing, a descent's stance thigh flexes at 60 deg/s as
         # the body is lowered while the other leg swings forward)
-        wt = self._w_stand
-        half = not (leg.dead or other.dead) and leg.load >= _SINK_LOAD_FRAC * wt and other.load >= _SINK_LOAD_FRAC * wt
-        sink = ev & _SINK and self._mode is Mode.WALK and not self._ref_new \
-            and other.tf >= other.ref + (_SINK_OTHER_FRAC * other._onset if half else other._onset)
+        sink = False
+        if ev & _SINK and self._mode is Mode.WALK and not self._ref_new:
+            least = _SINK_LOAD_FRAC * self._w_stand
+            half = not (leg.dead or other.dead) and leg.load >= least and other.load >= least
+            sink = other.tf >= other.ref + (_SINK_OTHER_FRAC * other._onset if half else other._onset)
         ev &= ~(_CROSS | _RISE | _SINK)
         if not (cross or rise or sink):
             return ev

@@ -1083,12 +1083,14 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
 
 static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, const td_leg *o, double load) {
     int cross = ev & TD_CROSS, rise = ev & TD_RISE;
-    int half = !(g->dead || o->dead) && g->load >= TD_SINK_LOAD_FRAC * s->w_stand &&  /* (Detector._gate_cross: */
-               o->load >= TD_SINK_LOAD_FRAC * s->w_stand;  /* half the onset, both feet carrying weight) */
-    int sink = (ev & TD_SINK) && s->mode == TD_WALK && !s->ref_new &&
-               o->tf >= o->ref + (half ? TD_SINK_OTHER_FRAC : 1.0) * P_ONSET;
-    double d, a, b;
+    int sink = 0, half;
+    double d, a, b, least;
     int dead = g->dead || o->dead, follows;
+    if ((ev & TD_SINK) && s->mode == TD_WALK && !s->ref_new) { /* half the onset, both feet carrying weight */
+        least = TD_SINK_LOAD_FRAC * s->w_stand;
+        half = !dead && g->load >= least && o->load >= least;
+        sink = o->tf >= o->ref + (half ? TD_SINK_OTHER_FRAC * P_ONSET : P_ONSET);
+    }
     ev &= ~(TD_CROSS | TD_RISE | TD_SINK);
     if (!(cross || rise || sink))
         return ev;
