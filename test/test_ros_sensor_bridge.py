@@ -96,9 +96,11 @@ def test_integers_for_float_parameters_take_effect_in_a_real_node():
         with probe("typing_probe") as (node, ex):
             node.create_subscription(JointState, "/ewalk/joint_states",
                                      lambda m: stamps.append(mb.time_to_ns(m.header.stamp)), SENSOR_IN)
-            # the course lasts about a second at speed 4: start it only once the probe hears it too
+            # the course lasts about a second at speed 4: start it only once the probe hears it too, and a second
+            # later (matching is one-sided: the bridge counted the probe's subscription while the probe had not yet
+            # matched the bridge, and heard only the course's last 18 samples in one CI run; the README's margin)
             bridge = start("sensor_bridge", env, "course:='stand:1,walk:3'", "rate_hz:=100", "speed:=4",
-                           "start_delay_s:=0", "exit_at_end:=1", "wait_for_subscribers:=2")
+                           "start_delay_s:=1", "exit_at_end:=1", "wait_for_subscribers:=2")
             cli = node.create_client(GetParameters, "/transition_detector/get_parameters")
             assert cli.wait_for_service(timeout_sec=20), "no parameter service on the detector"
             assert wait(ex, lambda: bridge.poll() is not None, budget=60), "the bridge did not end with its course"
