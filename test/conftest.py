@@ -47,6 +47,31 @@ def keyed_rows(t0, rate, keys, sway=True):
     return rows
 
 
+
+def stand_up_beside_an_insole_zeroed_seated(rate=200.0):
+    """Quiet standing at 5 deg (350 N a foot), a sit-down to 70 deg (the seat takes weight: 200 N a foot), the
+    right insole reading zero from 8 s, seated; a lean forward that loads the left foot to 420 N (10-10.6 s), the
+    rise to standing (10.6-11.8 s)."""
+    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0),  # quiet standing
+            (5.5, 70.0, 70.0, 200.0, 200.0), (8.0, 70.0, 70.0, 200.0, 200.0),  # sits down, the seat takes weight
+            (8.01, 70.0, 70.0, 200.0, 0.0), (10.0, 70.0, 70.0, 200.0, 0.0),  # the right insole reads zero
+            (10.6, 72.0, 72.0, 420.0, 0.0),  # leans forward, the weight onto the feet
+            (11.8, 5.0, 5.0, 400.0, 0.0), (14.0, 5.0, 5.0, 400.0, 0.0)]  # rises, stands
+    return keyed_rows(0.0, rate, keys)
+
+
+
+def one_foot_lifted_lean_back(rate=200.0):
+    """Quiet standing (350 N a foot), sitting at 70 deg (100 N a foot), the right foot lifted off the floor and the
+    left braced at 125 N (9.3 s), a lean back that a pelvis-frame encoder reads as both thighs rising 10 deg
+    (11-11.8 s), back, the foot down again (15.2 s)."""
+    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0), (5.5, 70.0, 70.0, 100.0, 100.0),
+            (9.0, 70.0, 70.0, 100.0, 100.0), (9.3, 70.0, 70.0, 125.0, 0.0), (11.0, 70.0, 70.0, 125.0, 0.0),
+            (11.8, 60.0, 60.0, 125.0, 0.0), (14.0, 60.0, 60.0, 125.0, 0.0), (14.8, 70.0, 70.0, 125.0, 0.0),
+            (15.2, 70.0, 70.0, 100.0, 100.0), (17.0, 70.0, 70.0, 100.0, 100.0)]
+    return keyed_rows(0.0, rate, keys)
+
+
 def step_to_descent_rows(rate=200.0):
     """Quiet standing at 0 / 0 deg (the standing angles), then two steps of a step-to descent: the right foot steps
     down (its thigh peaks at 24 deg and lands at 5, the left still flexed 15 deg on the upper step), the left

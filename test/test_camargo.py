@@ -101,3 +101,48 @@ def test_a_level_swing_peak_read_with_the_other_foot_off_is_no_stair_ascent():
     on = [tr for tr in replay(big, Detector.from_yaml()).transitions if tr.target is Mode.STAIR_ASCENT]
     assert [round(tr.t_s, 2) for tr in off] == [18.86, 22.16]
     assert [round(tr.t_s, 2) for tr in on] == [22.42]
+
+
+@pytest.mark.parametrize("fault", ("zero_insole", "stuck_insole"))
+def test_a_heel_strike_beside_a_dead_insole_whose_thigh_swings_through_is_no_descent(fault):
+    """ccw_fast with its contacts 50 ms late and the left insole dead all trial: at the right heel strike of
+    14.11 s (ICF-2 20.7 deg, over the W->SD cut) the left foot had left the ground 0.2 s before (the kinematic
+    contacts read a flight) and its thigh swings through, 19 deg in front of standing at 228 deg/s (over 50 ms).  A
+    dead insole reads "may be loaded", so that thigh read as a trailing foot on the upper step (contra_hs 19 deg, over
+    the 3.8 deg gate): W->SD, then SD->W 0.7 s later.  A first descent step's trailing thigh flexes at 99 deg/s at
+    most (synthetic and helper-30's stairs); one flexing at 200 deg/s or faster swings: no support to read there."""
+    from transition_detector import faults
+
+    (path,) = [p for p in TRIALS if "ccw_fast" in str(p)]
+    late = faults.shift_contacts(read_camargo(path), 0.05)
+    bad = getattr(faults, fault)(late, "left", late.t_s[0], late.t_s[-1])
+    seen = []
+    det = Detector.from_yaml()
+    det.set_event_sink(lambda t, leg, kind, x, f: seen.append((t, leg, f)) if kind == 2 else None)
+    assert [tr for tr in (det.update(*row) for row in bad.rows()) if tr is not None] == []
+    (hs,) = [(t, f) for t, leg, f in seen if leg == "right" and 14.05 < t < 14.15]
+    assert hs[1]["icf2"] > 15.0 and hs[1]["contra_hs"] != hs[1]["contra_hs"]  # over the cut, but no support
+    assert "insole_left_" + fault.split("_")[0] in det.active_faults
+
+
+def test_a_step_off_after_standing_beside_a_dead_insole_is_no_descent():
+    """cw_normal with the right thigh's range of motion x 1.15 (a longer right stride), contacts 50 ms late and the
+    left insole reading zero: the wearer stops (the left thigh's closing swing peaks at 15.9 s), stands 2.3 s and
+    steps off again with the right foot.  Its toe-off, read late, finds the right thigh 11 deg in front of standing,
+    after a standing stance that never went back, and the left thigh 13 deg below that old peak: the trailing foot
+    of a first descent step, by each of those (W->SD at 18.5 s, SD->W 1.7 s later).  A first descent step's
+    trailing toe-off follows the dead leg's lowering from its peak within 0.22-0.51 s, a hesitation on that step
+    adding 0.7-1.3 s (helper-35); a peak 2.55 s old is none (``_DEAD_LEAD_RECENT_S``, 2 s)."""
+    import dataclasses
+
+    import numpy as np
+
+    from transition_detector import faults
+
+    (path,) = [p for p in TRIALS if "cw_normal" in str(p) and "ccw" not in str(p)]
+    rec = read_camargo(path)
+    right = rec.thigh_right_deg
+    about = float(np.median(right[: int(rec.rate_hz)]))
+    longer = dataclasses.replace(rec, thigh_right_deg=about + 1.15 * (right - about))
+    late = faults.shift_contacts(longer, 0.05)
+    assert replay(faults.zero_insole(late, "left", late.t_s[0], late.t_s[-1]), Detector.from_yaml()).transitions == []

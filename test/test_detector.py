@@ -333,6 +333,33 @@ def test_a_stop_at_the_bottom_of_the_stairs_ends_the_descent_once_both_thighs_st
     assert 0.6 < u < 1.0, u
 
 
+@pytest.mark.parametrize("rate", [200.0, 1000.0])
+def test_a_stand_up_beside_an_insole_that_fails_while_seated_is_read_from_the_other_foot(rate):
+    """The right insole reads zero from the middle of a sitting, so it is not named (that needs a step).  The stand-up
+    moves the weight onto the feet, but only the left one shows it: 420 N, short of 1.2 x the 400 N both feet
+    carried seated, so the thighs' rise off the seat was refused and S->W came at the sit boundary, half-way up
+    (helper-32's sit/stand with an insole zero: 1.5-2.5 s after the lean began).  Nobody stands up with a foot off
+    the floor and both thighs rising together: that foot's insole is unread, and the left foot's own load (2.1 x
+    its seated 200 N, 60 % of the standing load) decides, at the rise."""
+    from conftest import stand_up_beside_an_insole_zeroed_seated
+
+    det = Detector.from_yaml()
+    got = [(row[0], tr) for row in stand_up_beside_an_insole_zeroed_seated(rate)
+           if (tr := det.update(*row)) is not None]
+    assert [(tr.source, tr.target) for _, tr in got] == [(Mode.WALK, Mode.SIT), (Mode.SIT, Mode.WALK)], got
+    t_up, tr = got[1]
+    assert tr.feature == "icf3" and 10.6 < t_up < 10.85, got  # the thighs 10 deg off the seat (was 11.83 s, upright)
+    assert "insole_right_zero" not in det.active_faults  # (not named: no step yet)
+    # the other way round (helper-35): seated, the right foot lifted off the floor, the left braced at 1.25 x its
+    # seated load, then a lean back that a pelvis-frame encoder reads as both thighs rising 10 deg: no stand-up (the
+    # left foot carries 18 % of the standing load, not the 35 % of a foot rising)
+    from conftest import one_foot_lifted_lean_back
+
+    det = Detector.from_yaml()
+    got = [tr.name for tr in (det.update(*row) for row in one_foot_lifted_lean_back(rate)) if tr is not None]
+    assert got == ["walk_to_sit"], got
+
+
 def test_walking_off_the_stairs_when_the_stance_foot_leaves_as_this_one_lands_is_a_level_step():
     """S1000-04 walks off the stairs briskly: at the first level heel strike the other foot (on the floor, its
     thigh 11 deg behind standing) left 30 ms before, so there was no supporting thigh to read and the descent
@@ -716,6 +743,27 @@ def test_a_stand_up_fires_at_seat_off_before_the_thighs_move(course, how):
             break
     assert det.mode_reason.startswith("seat-off") and how in det.mode_reason
 
+
+@pytest.mark.parametrize("rate", [200.0, 1000.0])
+def test_a_seated_reach_with_a_preloaded_insole_is_no_seat_off(rate):
+    """The feet reach the body weight at seat-off; a seated forward reach loads them to 75 % of the standing load
+    (helper-32's sit_029).  Seat-off at 0.8 x the standing load would read S->W 40 ms sooner (helper-32's 64
+    sit/stand: 0.476 / 0.720 s median / worst after the lean began, against 0.515 / 0.820), but read that reach with
+    one insole preloaded by 30 N as a stand-up, then the posture as a sit-down.  Here: a reach to 77 % (540 of
+    700 N) with the left insole preloaded by 30 N is none; the stand-up's lean to 88 % is seat-off."""
+    from conftest import keyed_rows
+
+    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0),  # quiet standing: 700 N
+            (5.5, 75.0, 75.0, 130.0, 100.0), (9.0, 75.0, 75.0, 130.0, 100.0),  # sits; left insole reads 30 N more
+            (9.8, 76.0, 76.0, 300.0, 270.0), (10.8, 76.0, 76.0, 300.0, 270.0),  # a reach: 540 N and the 30
+            (11.6, 75.0, 75.0, 130.0, 100.0), (14.0, 75.0, 75.0, 130.0, 100.0),
+            (14.8, 77.0, 77.0, 338.0, 308.0), (15.3, 77.0, 77.0, 338.0, 308.0),  # the lean: 88 %, thighs on the seat
+            (16.5, 5.0, 5.0, 380.0, 350.0), (18.0, 5.0, 5.0, 380.0, 350.0)]  # the rise
+    det = Detector.from_yaml()
+    got = [(row[0], tr) for row in keyed_rows(0.0, rate, keys) if (tr := det.update(*row)) is not None]
+    assert [(tr.source, tr.target) for _, tr in got] == [(Mode.WALK, Mode.SIT), (Mode.SIT, Mode.WALK)], got
+    t_up, tr = got[1]
+    assert tr.feature == "foot_load" and 14.6 < t_up < 14.85, got  # 595 N at 14.72 s, before the thighs move
 
 def test_a_seated_load_first_learnt_in_a_slow_sit_down_is_learnt_again_once_the_seat_takes_the_weight():
     """A slow sit-down (2-3 s) is still before the seat carries the body: the seated load was first learnt at 600 N

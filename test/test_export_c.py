@@ -642,6 +642,36 @@ def test_a_level_swing_peak_with_the_other_foot_off_is_the_same(tmp_path, sa_oth
     assert trs
 
 
+@pytest.mark.parametrize("leg", ["left", "right"])
+def test_a_heel_strike_beside_a_dead_insole_whose_thigh_swings_is_the_same(lib, leg):
+    from conftest import camargo_trials
+    from transition_detector.camargo import read_camargo
+
+    trials = [p for p in camargo_trials() if "ccw_fast" in str(p)]
+    if not trials:
+        pytest.skip("../shared/data/camargo_gt21 not present")
+    late = faults.shift_contacts(read_camargo(trials[0]), 0.05)
+    bad = faults.zero_insole(late, leg, late.t_s[0], late.t_s[-1])
+    assert _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead, contacts late") == []
+    # cw_normal, a longer right stride: a step off after 2.3 s of standing beside the dead insole
+    import dataclasses
+
+    (cw,) = [p for p in camargo_trials() if "cw_normal" in str(p) and "ccw" not in str(p)]
+    rec = read_camargo(cw)
+    about = float(np.median(rec.thigh_right_deg[: int(rec.rate_hz)]))
+    longer = faults.shift_contacts(dataclasses.replace(rec, thigh_right_deg=about + 1.15 * (rec.thigh_right_deg - about)),
+                                   0.05)
+    bad = faults.zero_insole(longer, leg, longer.t_s[0], longer.t_s[-1])
+    _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead, a step off after standing")
+    # and a descent whose dead trailing thigh flexes slowly at the leading heel strike still reads it (S1000-01)
+    import itertools
+
+    rec = next(itertools.islice(sources.synthetic_population(2, seed=1000), 1, None))
+    trs = _assert_same(_rows(faults.zero_insole(rec, leg, 15.7, 33.9)), Detector.from_yaml(), CDetector(lib),
+                       f"{leg} insole dead through two descents")
+    assert sum(t[2] == int(Mode.STAIR_DESCENT) for t in trs) == 2
+
+
 @pytest.mark.parametrize("seed", (3, 6))
 def test_a_noisy_ascent_whose_swing_starts_flexing_is_the_same(lib, seed):
     rec = synth.simulate("stand:2,walk:6,stairs_up:14,walk:6,stand:2",
@@ -658,6 +688,18 @@ def test_a_descent_led_by_a_dead_insole_is_the_same(lib, leg):
     bad = faults.zero_insole(rec, leg, 15.7, 33.9)  # its two descents, each leg leading one
     trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead through two descents")
     assert any(t[2] == int(Mode.STAIR_DESCENT) and t[4] == FEATURE_IDS["icf2"] for t in trs)
+
+
+def test_a_stand_up_beside_an_insole_zeroed_seated_is_the_same(lib):
+    from conftest import stand_up_beside_an_insole_zeroed_seated
+
+    trs = _assert_same(stand_up_beside_an_insole_zeroed_seated(), Detector.from_yaml(), CDetector(lib),
+                       "stand-up beside an insole zeroed seated")
+    assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)] and trs[1][4] == FEATURE_IDS["icf3"]
+    from conftest import one_foot_lifted_lean_back
+
+    trs = _assert_same(one_foot_lifted_lean_back(), Detector.from_yaml(), CDetector(lib), "one foot lifted, lean back")
+    assert [t[2] for t in trs] == [int(Mode.SIT)]
 
 
 def test_a_slow_sit_down_led_by_one_thigh_is_the_same(lib):

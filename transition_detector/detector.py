@@ -112,6 +112,17 @@ _DEAD_LEAD_TO_DEG = 10.0  # a trailing foot leaving a stair: its thigh this far 
 # ... after a stance whose thigh went back no further than this behind standing (a trailing stance on the upper step:
 # -9.8 deg at the lowest, synthetic and helper-30's stairs; a level stance goes back 15-25 deg)
 _DEAD_LEAD_STANCE_MIN_DEG = -10.0
+# ... within this long of the dead thigh's extension from that peak (the leading leg lowered onto the lower step; the
+# trailing toe-off comes 0.22-0.51 s later, synthetic and helper-30's stairs, plus any hesitation on that first step:
+# helper-35 paused 0.7-1.3 s; a wearer who stopped, stood 2.3 s and stepped off again read the closing step's peak
+# 2.55 s old: Camargo cw_normal, contacts 50 ms late)
+_DEAD_LEAD_RECENT_S = 2.0
+# in walk, a dead insole's thigh flexing faster than this at the other foot's heel strike (its velocity low-passed over
+# _STILL_TAU_S, a sustained swing) is swinging, not standing on the upper step: no support there (a first descent
+# step's trailing thigh: 99 deg/s at most, synthetic seed 1000 and helper-30's stairs; a level swing read at a late or
+# kinematic heel strike of fast Camargo walking: 228-293 with contacts within 50 ms; the synthetic step-off's
+# trailing-thigh kink, 15 deg in 50 ms and back, 63-180, so read late, not a false transition: helper-35)
+_DEAD_SWING_DPS = 200.0
 # ... and so is that thigh's rise while its insole has not moved for this long (an insole that sticks while the W->SD
 # waits is not named yet; a live foot's load moves all through a stance, and a contact switch's toe-off comes anyway)
 _STILL_LOAD_S = 0.1
@@ -120,7 +131,9 @@ _STILL_LOAD_S = 0.1
 _LOADED_FAULT_S = 0.4
 # seat-off: the feet carry the wearer's standing load again.  Only for a wearer whose insoles showed the seat taking
 # weight (seated load below _SEATED_LOAD_FRAC of the standing load; feet that read the same seated as standing, a
-# contact switch or a kinematic contact, leave the thigh's rise to decide)
+# contact switch or a kinematic contact, leave the thigh's rise to decide).  The feet reach the body weight at seat-off;
+# a seated forward reach loaded them to 75 % of the standing load (helper-32's sit_029), and 0.8 read that reach with
+# one insole preloaded by 30 N as a stand-up
 _SEAT_OFF_FRAC = 0.85
 # before any standing is seen (a wearer who starts seated): the feet carry this multiple of their seated load (seated
 # feet carry 15-30 % of the body weight, so 3.5x is 50-105 %: near seat-off, above a seated shift of the feet)
@@ -140,6 +153,9 @@ _SEATED_LOAD_FRAC = 0.6
 # seat took weight, both insoles live): a pelvis-frame encoder reads leaning back 12 deg as the thighs leaving the seat
 # with the feet unloaded (105 against 100 N seated); a failed attempt's feet carry 2.4x (helper probe)
 _RISE_LOAD_RATIO = 1.2
+# ... or, with the other insole reading its foot off the floor, this foot alone this fraction of the standing load
+# (seated feet carry 15-30 % of the body together; one foot of a wearer rising carries about half)
+_RISE_ONE_FOOT_FRAC = 0.35
 # in walk, both thighs seated and still, the feet under this many times the seated load: sitting (a squat, feet
 # carrying the body, is not)
 _SIT_LOAD_RATIO = 1.5
@@ -1034,10 +1050,13 @@ class Detector:
         if (evl | evr) & _HS:
             # the other thigh, if its foot supports the body (a descent step lands while the trailing foot
             # still stands on the upper step; a contact seen late finds that foot already swinging)
+            # (a dead insole reads "may be loaded": in walk, its thigh flexing at _DEAD_SWING_DPS swings)
             if evl & _HS:
-                left.contra_hs = right.tf - right.ref if rc else self._contra_left(t_s, right)
+                left.contra_hs = right.tf - right.ref if rc and not self._dead_swing(right) \
+                    else self._contra_left(t_s, right)
             if evr & _HS:
-                right.contra_hs = left.tf - left.ref if lc else self._contra_left(t_s, left)
+                right.contra_hs = left.tf - left.ref if lc and not self._dead_swing(left) \
+                    else self._contra_left(t_s, left)
             if self._adapt_n:
                 self._adapt(evl, evr)
         if self._sink is not None:
@@ -1075,9 +1094,11 @@ class Detector:
         leaves the upper step with its thigh flexed over it (``_DEAD_LEAD_TO_DEG`` or more above standing), after a
         stance that never went back past ``_DEAD_LEAD_STANCE_MIN_DEG`` (a level stance goes back 15-25 deg, and its
         toe-off read 50-150 ms late finds the thigh already swinging forward past 10 deg), and the dead leg's thigh
-        has dropped from its swing's peak (taken in this foot's stance) by the W->SD cut on ICF-2: W->SD now, where a
-        live leading insole's heel strike would have fired it, at the same toe-off."""
-        if other.mhf_done or not other.t_swing > leg.t_hs or (self._one_step and other.t_swing <= self._t_last):
+        has dropped from its swing's peak (taken in this foot's stance, and left within ``_DEAD_LEAD_RECENT_S``) by the
+        W->SD cut on ICF-2: W->SD now, where a live leading insole's heel strike would have fired it, at the same
+        toe-off."""
+        if other.mhf_done or not other.t_swing > leg.t_hs or (self._one_step and other.t_swing <= self._t_last) \
+                or t_s - other.t_swing > _DEAD_LEAD_RECENT_S:
             return None  # (a dead leg's extension after its peak starts its next swing: t_swing, mhf_done False)
         to = (leg.theta_to - leg.ref) / self._scale
         if not to >= _DEAD_LEAD_TO_DEG or (leg.smin - leg.ref) / self._scale < _DEAD_LEAD_STANCE_MIN_DEG:
@@ -1090,6 +1111,12 @@ class Detector:
         return self._fire(t_s, Mode.STAIR_DESCENT, other.name, feature, x, nearest_end(ends, x),
                           f"walk_to_stair_descent at {leg.name} toe-off ({other.name} insole dead, its thigh "
                           f"{x:.1f} deg below its swing peak; {leg.name} thigh {to:.0f} deg at the toe-off)")
+
+    def _dead_swing(self, other: _Leg) -> bool:
+        """In walk, ``other``'s insole is dead and its thigh flexes at ``_DEAD_SWING_DPS`` or faster (``vs``): that foot
+        swings, whatever its insole cannot say (a level heel strike of fast walking read late finds the other
+        thigh already swinging through, 10-30 deg in front: it read as a trailing foot on the upper step, W->SD)."""
+        return other.dead and self._mode is Mode.WALK and other.vs >= _DEAD_SWING_DPS * self._scale
 
     def _contra_left(self, t_s: float, other: _Leg) -> float:
         """In a descent, the other thigh at a heel strike whose other foot left the ground just before it (within
@@ -1278,9 +1305,24 @@ class Detector:
         if rise and (leg.contact or other.contact or leg.dead or other.dead):
             ws, wt = self._w_seat, self._w_stand
             if leg.dead or other.dead or not (ws < _SEATED_LOAD_FRAC * wt or ws == ws and wt != wt) \
-                    or load >= _RISE_LOAD_RATIO * ws:
+                    or load >= _RISE_LOAD_RATIO * ws or self._rise_on_one_foot(leg, other):
                 return ev | _CROSS
         return ev
+
+    def _rise_on_one_foot(self, leg: _Leg, other: _Leg) -> bool:
+        """Both thighs rising off the seat together (the caller's gate) with one insole reading its foot off the
+        floor: nobody stands up so, that insole is unread (reading zero under a seated wearer is named only at the
+        first step), and the other foot's own load decides: ``_RISE_LOAD_RATIO`` times its seated load and
+        ``_RISE_ONE_FOOT_FRAC`` of the standing load (rising, each foot takes about half the body).  Against both
+        feet's seated load, taken before that insole failed, the live foot alone fell short (helper-32's sit/stand
+        with an insole zero: S->W 1.5-2.5 s late, from the posture or the sit boundary).  A seated wearer who lifts
+        one foot loads the other 1.25-1.35 x, and leaning back then reads as the thighs rising to a pelvis-frame
+        encoder: helper-35's false stand-ups without the standing-load bound."""
+        least = _RISE_ONE_FOOT_FRAC * self._w_stand
+        for a, b in ((leg, other), (other, leg)):
+            if a.contact and not b.contact and a.load >= _RISE_LOAD_RATIO * a.seat_load and a.load >= least:
+                return True
+        return False
 
     def _quiet(self, t_s: float, dt: float, left: _Leg, right: _Leg, load: float, still: bool) -> bool:
         """Quiet standing (both feet loaded, both thighs still and clearly below the

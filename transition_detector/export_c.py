@@ -620,6 +620,9 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
 #define TD_DEAD_LEAD_TO_DEG 10.0 /* detector._DEAD_LEAD_TO_DEG */
 #define TD_DEAD_LEAD_STANCE_MIN_DEG (-10.0) /* detector._DEAD_LEAD_STANCE_MIN_DEG */
+#define TD_DEAD_SWING_DPS 200.0 /* detector._DEAD_SWING_DPS */
+#define TD_DEAD_LEAD_RECENT_S 2.0 /* detector._DEAD_LEAD_RECENT_S */
+#define TD_RISE_ONE_FOOT_FRAC 0.35 /* detector._RISE_ONE_FOOT_FRAC */
 #define TD_SINK_OTHER_FRAC 0.5 /* detector._SINK_OTHER_FRAC */
 #define TD_SINK_LOAD_FRAC 0.2 /* detector._SINK_LOAD_FRAC */
 #define TD_STILL_LOAD_S 0.1 /* detector._STILL_LOAD_S */
@@ -998,7 +1001,8 @@ static int td_stair_step(td_state *s, double t, const td_leg *g, int leg, td_tra
 static int td_dead_lead_descent(td_state *s, double t, const td_leg *g, const td_leg *o, int oleg,
                                 td_transition *out) {
     double to, x;
-    if (o->mhf_done || !(o->t_swing > g->t_hs) || (P_ONE_STEP && o->t_swing <= s->t_last))
+    if (o->mhf_done || !(o->t_swing > g->t_hs) || (P_ONE_STEP && o->t_swing <= s->t_last) ||
+        t - o->t_swing > TD_DEAD_LEAD_RECENT_S)
         return 0;
     to = (g->theta_to - g->ref) / s->scale;
     if (!(to >= TD_DEAD_LEAD_TO_DEG) || (g->smin - g->ref) / s->scale < TD_DEAD_LEAD_STANCE_MIN_DEG)
@@ -1035,6 +1039,12 @@ static int td_level_stance(td_state *s, double t, const td_leg *g, const td_leg 
     if (x <= cut && !(P_ONE_STEP && since <= s->t_last))
         return td_fire(s, t, TD_WALK, leg, TD_F_STANCE_MIN, x, cut, out);
     return 0;
+}
+
+/* Detector._dead_swing: in walk, the other insole dead and its thigh flexing at TD_DEAD_SWING_DPS or faster: that
+ * foot swings (no support to read at this heel strike) */
+static int td_dead_swing(const td_state *s, const td_leg *o) {
+    return o->dead && s->mode == TD_WALK && o->vs >= TD_DEAD_SWING_DPS * s->scale;
 }
 
 /* _Detector._contra_left: in a descent, the other thigh at its toe-off when that foot left within TD_FLIGHT_LEAD_S
@@ -1081,6 +1091,13 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
     return named;
 }
 
+/* Detector._rise_on_one_foot: rising off the seat with the other insole reading its foot off the floor, this foot
+ * carries TD_RISE_LOAD_RATIO x its own seated load and TD_RISE_ONE_FOOT_FRAC of the standing load */
+static int td_rise_on_one_foot(const td_state *s, const td_leg *a, const td_leg *b) {
+    return a->contact && !b->contact && a->load >= TD_RISE_LOAD_RATIO * a->seat_load &&
+           a->load >= TD_RISE_ONE_FOOT_FRAC * s->w_stand;
+}
+
 static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, const td_leg *o, double load) {
     int cross = ev & TD_CROSS, rise = ev & TD_RISE;
     int sink = 0, half;
@@ -1114,7 +1131,7 @@ static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, c
         /* where the seat took weight (insoles live), the feet carry TD_RISE_LOAD_RATIO x the seated load */
         double ws = s->w_seat, wt = s->w_stand;
         if (g->dead || o->dead || !(ws < TD_SEATED_LOAD_FRAC * wt || (ws == ws && wt != wt))
-            || load >= TD_RISE_LOAD_RATIO * ws)
+            || load >= TD_RISE_LOAD_RATIO * ws || td_rise_on_one_foot(s, g, o) || td_rise_on_one_foot(s, o, g))
             return ev | TD_CROSS;
     }
     return ev;
@@ -1767,10 +1784,11 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         }
     }
     if ((evl | evr) & TD_HS) {
+        /* Detector._dead_swing: in walk, a dead insole's thigh flexing at TD_DEAD_SWING_DPS swings */
         if (evl & TD_HS)
-            L->contra_hs = rc ? R->tf - R->ref : td_contra_left(s, t, R);
+            L->contra_hs = rc && !td_dead_swing(s, R) ? R->tf - R->ref : td_contra_left(s, t, R);
         if (evr & TD_HS)
-            R->contra_hs = lc ? L->tf - L->ref : td_contra_left(s, t, L);
+            R->contra_hs = lc && !td_dead_swing(s, L) ? L->tf - L->ref : td_contra_left(s, t, L);
         if (P_ADAPT_N)
             td_adapt(s, evl, evr);
     }
