@@ -33,6 +33,18 @@ def larger_wearer(rec, scale, about_left, about_right):
                                thigh_right_deg=about_right + scale * (rec.thigh_right_deg - about_right))
 
 
+def longer_right_stride(rec, scale):
+    """``rec`` with the right thigh's range of motion ``scale`` times as large about its median over the first second
+    (a wearer with a longer right stride); the left thigh, loads and labels as recorded."""
+    import dataclasses
+
+    import numpy as np
+
+    right = rec.thigh_right_deg
+    about = float(np.median(right[: int(rec.rate_hz)]))
+    return dataclasses.replace(rec, thigh_right_deg=about + scale * (right - about))
+
+
 def keyed_rows(t0, rate, keys, sway=True):
     """Rows ``(t, thigh_l, thigh_r, load_l, load_r)`` from ``t0`` at ``rate``, interpolating ``keys``: a list of
     ``(t from t0, thigh_l, thigh_r, load_l, load_r)``; a loaded reading sways by 1 N (a live insole)."""

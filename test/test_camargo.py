@@ -133,16 +133,9 @@ def test_a_step_off_after_standing_beside_a_dead_insole_is_no_descent():
     of a first descent step, by each of those (W->SD at 18.5 s, SD->W 1.7 s later).  A first descent step's
     trailing toe-off follows the dead leg's lowering from its peak within 0.22-0.51 s, a hesitation on that step
     adding 0.7-1.3 s (helper-35); a peak 2.55 s old is none (``_DEAD_LEAD_RECENT_S``, 2 s)."""
-    import dataclasses
-
-    import numpy as np
-
+    from conftest import longer_right_stride
     from transition_detector import faults
 
     (path,) = [p for p in TRIALS if "cw_normal" in str(p) and "ccw" not in str(p)]
-    rec = read_camargo(path)
-    right = rec.thigh_right_deg
-    about = float(np.median(right[: int(rec.rate_hz)]))
-    longer = dataclasses.replace(rec, thigh_right_deg=about + 1.15 * (right - about))
-    late = faults.shift_contacts(longer, 0.05)
+    late = faults.shift_contacts(longer_right_stride(read_camargo(path), 1.15), 0.05)
     assert replay(faults.zero_insole(late, "left", late.t_s[0], late.t_s[-1]), Detector.from_yaml()).transitions == []

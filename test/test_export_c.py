@@ -654,13 +654,10 @@ def test_a_heel_strike_beside_a_dead_insole_whose_thigh_swings_is_the_same(lib, 
     bad = faults.zero_insole(late, leg, late.t_s[0], late.t_s[-1])
     assert _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead, contacts late") == []
     # cw_normal, a longer right stride: a step off after 2.3 s of standing beside the dead insole
-    import dataclasses
+    from conftest import longer_right_stride
 
     (cw,) = [p for p in camargo_trials() if "cw_normal" in str(p) and "ccw" not in str(p)]
-    rec = read_camargo(cw)
-    about = float(np.median(rec.thigh_right_deg[: int(rec.rate_hz)]))
-    longer = faults.shift_contacts(dataclasses.replace(rec, thigh_right_deg=about + 1.15 * (rec.thigh_right_deg - about)),
-                                   0.05)
+    longer = faults.shift_contacts(longer_right_stride(read_camargo(cw), 1.15), 0.05)
     bad = faults.zero_insole(longer, leg, longer.t_s[0], longer.t_s[-1])
     _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead, a step off after standing")
     # and a descent whose dead trailing thigh flexes slowly at the leading heel strike still reads it (S1000-01)

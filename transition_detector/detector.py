@@ -1115,7 +1115,7 @@ class Detector:
     def _dead_swing(self, other: _Leg) -> bool:
         """In walk, ``other``'s insole is dead and its thigh flexes at ``_DEAD_SWING_DPS`` or faster (``vs``): that foot
         swings, whatever its insole cannot say (a level heel strike of fast walking read late finds the other
-        thigh already swinging through, 10-30 deg in front: it read as a trailing foot on the upper step, W->SD)."""
+        thigh already swinging through, 8-31 deg in front: it read as a trailing foot on the upper step, W->SD)."""
         return other.dead and self._mode is Mode.WALK and other.vs >= _DEAD_SWING_DPS * self._scale
 
     def _contra_left(self, t_s: float, other: _Leg) -> float:
