@@ -275,3 +275,39 @@ def slow_sit_led_by_left(lag_s: float = 0.25):
     t = np.array([r[0] for r in rows])
     lagged = np.interp(t - lag_s, t, np.array([r[2] for r in rows]))
     return [(r[0], r[1], lagged[i] if 3.0 <= r[0] <= 6.6 else r[2], r[3], r[4]) for i, r in enumerate(rows)]
+
+
+def shallow_trailing_knee_descent(seed=3, at_hs_deg=2.0, toe_off_deg=None):
+    """A 200 Hz walk down one flight (and the times of its first descent heel strike and the trailing toe-off after
+    it) whose trailing thigh, at that heel strike, stands only ``at_hs_deg`` in front of its standing angle, as on
+    helper-30's stairs (a trailing knee that bends little before the foot leaves: 1.2-3.5 deg at 10 of 40 first
+    descent steps), then flexes as recorded until it leaves the upper step; with ``toe_off_deg``, it leaves with
+    that flexion instead (a foot leaving the floor reads a few degrees).  Returns ``(rec, t_hs, t_to)``."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from transition_detector.modes import Mode
+    from transition_detector.synth import Subject, simulate
+
+    rec = simulate("stand:2,walk:6,stairs_down:8,walk:6,stand:2", Subject(name="d", rate_hz=200.0), seed=seed)
+    t = rec.t_s
+    t0 = t[np.argmax(rec.mode == int(Mode.STAIR_DESCENT))]
+
+    def edge(load, after, rising):
+        on = (load >= 40.0) if rising else (load < 20.0)
+        i = np.flatnonzero(on[1:] & ~on[:-1] & (t[1:] > after))
+        return int(i[0]) + 1
+
+    hs = {leg: edge(getattr(rec, f"load_{leg}_n"), t0, True) for leg in ("left", "right")}
+    lead = min(hs, key=hs.get)
+    trail = "right" if lead == "left" else "left"
+    i_hs = hs[lead]
+    i_to = edge(getattr(rec, f"load_{trail}_n"), t[i_hs], False)
+    th = getattr(rec, f"thigh_{trail}_deg").copy()
+    stand = float(np.median(th[: int(1.5 * rec.rate_hz)]))
+    d_hs = (th[i_hs] - stand) - at_hs_deg
+    d_to = 0.0 if toe_off_deg is None else (th[i_to] - stand) - toe_off_deg
+    keys_t = [t[i_hs] - 0.3, t[i_hs], t[i_to] - 0.02 if toe_off_deg is None else t[i_to], t[i_to] + 0.3]
+    th -= np.interp(t, keys_t, [0.0, d_hs, 0.0 if toe_off_deg is None else d_to, 0.0], left=0.0, right=0.0)
+    return replace(rec, **{f"thigh_{trail}_deg": th}), float(t[i_hs]), float(t[i_to])

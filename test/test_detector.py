@@ -1505,6 +1505,29 @@ def test_a_descent_fires_at_the_trailing_toe_off_within_the_confirmation_window(
     assert det.mode_reason == f"icf2 at {late.leg} HS, confirmed at {'right' if late.leg == 'left' else 'left'} toe-off"
 
 
+@pytest.mark.parametrize("seed", (3, 6))
+def test_a_first_descent_step_whose_trailing_knee_bends_little_fires_at_the_trailing_toe_off(seed):
+    """The trailing thigh only 2 deg in front of standing at the first descent heel strike (under the contra_hs gate,
+    which the synthetic population's 7 deg and more taught) waits for the trailing toe-off: the foot leaves the upper
+    step with its thigh flexed over it, and W->SD fires there, a step sooner.  The same heel strike followed by a
+    toe-off at 6 deg (a foot leaving the floor) fires nothing: the descent is found a step later, as before."""
+    from conftest import shallow_trailing_knee_descent
+
+    rec, t_hs, t_to = shallow_trailing_knee_descent(seed)
+    first = _descents(rec)[0]
+    assert first.feature == "icf2" and abs(first.t_s - t_to) < 0.011
+    det = Detector.from_yaml()
+    for row in rec.rows():
+        if det.update(*row) is not None and det.mode is Mode.STAIR_DESCENT:
+            break
+    trail = "right" if first.leg == "left" else "left"
+    assert det.mode_reason.startswith(f"icf2 at {first.leg} HS, confirmed at {trail} toe-off (its thigh ")
+    assert det.mode_reason.endswith("deg flexed: leaving a step)")
+    rec, t_hs, t_to = shallow_trailing_knee_descent(seed, toe_off_deg=6.0)
+    found = _descents(rec)
+    assert len(found) == 1 and found[0].t_s > t_to + 0.3
+
+
 @pytest.mark.parametrize("name, fault, t0, t1, start, stop, how", [
     # a zero left insole since 33.25 s: the first descent step's ICF-2 (13.3 deg) was short of the old 3 deg
     # margin over the cut, so W->SD came a step late (72.2 -> 73.35 s, 2.2 s after the label); the left foot leads

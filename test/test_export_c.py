@@ -713,3 +713,14 @@ def test_a_seated_thigh_beside_a_dead_insole_is_the_same(lib):
     bad = faults.zero_insole(rec, "right", 3.0, float(rec.t_s[-1]))
     trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "a sit-down beside a dead insole")
     assert int(Mode.STAIR_ASCENT) not in [t[2] for t in trs]
+
+
+@pytest.mark.parametrize("toe_off_deg", (None, 6.0))
+def test_a_first_descent_step_whose_trailing_knee_bends_little_is_the_same(lib, toe_off_deg):
+    from conftest import shallow_trailing_knee_descent
+
+    rec, t_hs, t_to = shallow_trailing_knee_descent(3, toe_off_deg=toe_off_deg)
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "trailing thigh under the contra_hs gate")
+    sd = [t for t in trs if t[2] == int(Mode.STAIR_DESCENT)]
+    at_to = abs(rec.t_s[sd[0][0]] - t_to) < 0.011
+    assert len(sd) == 1 and at_to == (toe_off_deg is None)

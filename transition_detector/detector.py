@@ -1100,10 +1100,9 @@ class Detector:
         if other.mhf_done or not other.t_swing > leg.t_hs or (self._one_step and other.t_swing <= self._t_last) \
                 or t_s - other.t_swing > _DEAD_LEAD_RECENT_S:
             return None  # (a dead leg's extension after its peak starts its next swing: t_swing, mhf_done False)
+        if not self._flexed_toe_off(leg):
+            return None
         to = (leg.theta_to - leg.ref) / self._scale
-        if not to >= _DEAD_LEAD_TO_DEG or (leg.smin - leg.ref) / self._scale < _DEAD_LEAD_STANCE_MIN_DEG:
-            return None  # (its stance went back no further than that: a toe-off read late, the thigh already
-            # swinging forward, reads flexed too, but its stance went back 15-25 deg behind standing)
         x = (other.theta_mhf - other.tf) / self._scale
         _bit, feature, decide, _target, _cfg, _gates, ends, _reasons = self._sd_rule
         if not decide(x):
@@ -1566,10 +1565,18 @@ class Detector:
                 x = self._feature(leg, feature)
                 if not decide(x):
                     continue
-                for f, g in gates:
-                    if not g(self._feature(leg, f)):
-                        break
-                else:
+                failed = [f for f, g in gates if not g(self._feature(leg, f))]
+                if failed == ["contra_hs"] and target is Mode.STAIR_DESCENT and self._confirm > 0.0 \
+                        and self._feature(leg, "contra_hs") > _SD_EXIT_CONTRA_DEG:
+                    # the trailing thigh in front of standing but under the gate: a step down whose trailing knee
+                    # bends little (helper-30's stairs: 1.2-3.5 deg at 10 of 40 first descent steps; the synthetic
+                    # population's 6.9 or more taught the gate), or a stopping step.  The trailing foot's toe-off
+                    # tells them: a foot leaving a stair leaves with its thigh flexed over it (_flexed_toe_off)
+                    if self._hold_descent(t_s, leg, (target, leg.name, feature, x, nearest_end(ends, x),
+                                                     reasons[leg.name]), flexed=True):
+                        return None
+                    continue
+                if not failed:
                     if bit == _MHF and target is Mode.WALK and self._mode is Mode.STAIR_ASCENT \
                             and leg.theta_mhf - leg.sstart < _MHF_MIN_RISE_DEG:
                         # a "peak" in the swing's first degrees is no swing's: a stair foot leaves with its thigh
@@ -1593,16 +1600,24 @@ class Detector:
                     return self._fire(t_s, target, leg.name, feature, x, cut, reasons[leg.name])
         return None
 
-    def _hold_descent(self, t_s: float, leg: _Leg, args: tuple) -> bool:
+    def _hold_descent(self, t_s: float, leg: _Leg, args: tuple, flexed: bool = False) -> bool:
         """Whether a W->SD met at ``leg``'s heel strike does not fire now: it waits for the other foot's
         toe-off (``_confirm_descent``), read from the other thigh when that insole is dead.  ``args``: those
-        of :meth:`_fire`."""
+        of :meth:`_fire`.  ``flexed``: met with the trailing thigh under the ``contra_hs`` gate, so only a live
+        insole's toe-off with the thigh flexed over the step (:meth:`_flexed_toe_off`) confirms it."""
         other = self._right if leg is self._left else self._left
-        if other.contact or other.dead:
-            self._pend = (t_s + self._confirm, other, other.tf, args)
+        if other.contact and not other.dead or other.dead and not flexed:
+            self._pend = (t_s + self._confirm, other, other.tf, args, flexed)
             self._pend_top = other.tf
             return True
         return False
+
+    def _flexed_toe_off(self, leg: _Leg) -> bool:
+        """``leg``'s foot left a stair, not the floor: its thigh at the toe-off ``_DEAD_LEAD_TO_DEG`` or more in
+        front of standing, after a stance that went back no further than ``_DEAD_LEAD_STANCE_MIN_DEG`` (a level
+        toe-off comes 15-25 deg behind standing, and one read late finds the thigh swinging forward from there)."""
+        return (leg.theta_to - leg.ref) / self._scale >= _DEAD_LEAD_TO_DEG \
+            and not (leg.smin - leg.ref) / self._scale < _DEAD_LEAD_STANCE_MIN_DEG
 
     def _confirm_descent(self, t_s: float, evl: int, evr: int) -> Transition | None:
         """A W->SD met at a heel strike fires when the other foot leaves the ground within
@@ -1614,14 +1629,20 @@ class Detector:
         yet named).  A load that has not moved all stance is a contact switch or a contact from kinematics, whose
         toe-off edge comes: it is waited for (a Camargo stopping step with its range of motion x 1.3 and contacts
         +50 ms: the standing thigh wobbled 2 deg on a constant kinematic load, and W->SD fired)."""
-        until, other, theta0, args = self._pend
+        until, other, theta0, args, flexed = self._pend
         if self._mode is not Mode.WALK or t_s > until:
             self._pend = None
             return None
         if other.tf > self._pend_top:
             self._pend_top = other.tf  # the thigh's highest since the heel strike (the insole may die later)
         if (evl if other is self._left else evr) & _TO and not other.dead:
-            how = f"{other.name} toe-off"
+            if flexed and not self._flexed_toe_off(other):
+                self._pend = None  # a foot leaving the floor: no descent
+                return None
+            how = f"{other.name} toe-off" + (f" (its thigh {other.theta_to - other.ref:.0f} deg flexed: leaving a "
+                                             f"step)" if flexed else "")
+        elif flexed:
+            return None
         elif other.dead or t_s - other.t_anchor >= _STILL_LOAD_S and other.stance_moved:
             if self._pend_top - theta0 < _DEAD_TO_RISE_DEG * self._scale:
                 return None

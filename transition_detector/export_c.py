@@ -205,12 +205,18 @@ def _decide_cases(rules: dict) -> str:
                 cond.append("td_other_supports(s, g)")
             if m is Mode.STAIR_ASCENT and spec.target is Mode.WALK and spec.event is EventKind.MHF:
                 cond.append("!(g->theta_mhf - g->sstart < TD_MHF_MIN_RISE_DEG)")
+            gate_c = {}
             for f, ivs, live in gates:  # (Detector._at_most_live: the descent exit's band, both insoles live)
                 both = "s->left.dead || s->right.dead || " if live else ""
-                cond.append("(" + both + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")")
-            lines.append(f"                if ({' && '.join(cond)})\n")
+                gate_c[f] = "(" + both + _decider_expr(ivs, f"td_feature(s, g, {_FEAT_C[f]})") + ")"
+            lines.append(f"                if ({' && '.join(cond + list(gate_c.values()))})\n")
             fire = "td_descent(s, t, " if spec.target is Mode.STAIR_DESCENT else f"td_fire(s, t, {_MODE_C[spec.target]}, "
             lines.append(f"                    return {fire}leg, {_FEAT_C[spec.feature]}, x, near_{n}(x), out);\n")
+            if spec.target is Mode.STAIR_DESCENT and "contra_hs" in gate_c:  # (Detector._decide: flexed=True)
+                band = cond + [c for f, c in gate_c.items() if f != "contra_hs"] + [
+                    "!" + gate_c["contra_hs"], "td_feature(s, g, TD_F_CONTRA_HS) > TD_SD_EXIT_CONTRA_DEG",
+                    f"td_hold(s, t, leg, {_FEAT_C[spec.feature]}, x, near_{n}(x), 1)"]
+                lines.append(f"                if (P_CONFIRM > 0.0 && {' && '.join(band)})\n                    return 0;\n")
             lines.append("            }\n        }\n")
             body.append("".join(lines))
         cases.append(f"    case {_MODE_C[m]}:\n" + "".join(body) + "        break;\n")
@@ -525,7 +531,7 @@ typedef struct {
     double seat_low; /* seated still with the feet's load below the seated band since */
     double en_n; /* samples the encoders' noise was learnt from (a running mean until the low-pass takes over) */
     double one_since; /* still and upright on one loaded foot since */
-    int pend_leg, pend_feature; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
+    int pend_leg, pend_feature, pend_flexed; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
     int n_strides;
     int n_hist[2]; /* icf1, icf2 */
@@ -915,18 +921,32 @@ static double td_feature(const td_state *s, const td_leg *g, int f) {
     }
 }
 
-/* Detector._decide: a W->SD met at a heel strike waits for the other foot's toe-off (descent_confirm_s) */
-static int td_descent(td_state *s, double t, int leg, int feature, double x, double thr, td_transition *out) {
+/* Detector._hold_descent: a W->SD met at a heel strike waits for the other foot's toe-off (descent_confirm_s);
+   flexed (met with the trailing thigh under the contra_hs gate): only a live insole's toe-off, its thigh flexed */
+static int td_hold(td_state *s, double t, int leg, int feature, double x, double thr, int flexed) {
     const td_leg *o = leg == TD_LEFT ? &s->right : &s->left;
-    if (P_CONFIRM > 0.0 && (o->contact || o->dead)) { /* Detector._hold_descent */
+    if ((o->contact && !o->dead) || (o->dead && !flexed)) {
         s->pend_until = t + P_CONFIRM;
         s->pend_leg = leg;
         s->pend_feature = feature;
         s->pend_x = x;
         s->pend_thr = thr;
         s->pend_theta0 = s->pend_top = o->tf;
-        return 0;
+        s->pend_flexed = flexed;
+        return 1;
     }
+    return 0;
+}
+
+/* Detector._flexed_toe_off: that foot left a stair, not the floor */
+static int td_flexed_toe_off(const td_state *s, const td_leg *g) {
+    return (g->theta_to - g->ref) / s->scale >= TD_DEAD_LEAD_TO_DEG &&
+           !((g->smin - g->ref) / s->scale < TD_DEAD_LEAD_STANCE_MIN_DEG);
+}
+
+static int td_descent(td_state *s, double t, int leg, int feature, double x, double thr, td_transition *out) {
+    if (P_CONFIRM > 0.0 && td_hold(s, t, leg, feature, x, thr, 0))
+        return 0;
     return td_fire(s, t, TD_STAIR_DESCENT, leg, feature, x, thr, out);
 }
 
@@ -942,8 +962,13 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
     }
     if (o->tf > s->pend_top)
         s->pend_top = o->tf;
+    if ((evo & TD_TO) && !o->dead && s->pend_flexed && !td_flexed_toe_off(s, o)) {
+        s->pend_leg = -1; /* a foot leaving the floor: no descent */
+        return 0;
+    }
     if (((evo & TD_TO) && !o->dead) ||
-        ((o->dead || (t - o->t_anchor >= TD_STILL_LOAD_S && o->stance_moved)) && s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale)) {
+        (!s->pend_flexed && (o->dead || (t - o->t_anchor >= TD_STILL_LOAD_S && o->stance_moved)) &&
+         s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale)) {
         s->pend_leg = -1;
         return td_fire(s, t, TD_STAIR_DESCENT, leg, s->pend_feature, s->pend_x, s->pend_thr, out);
     }
@@ -1000,12 +1025,11 @@ static int td_stair_step(td_state *s, double t, const td_leg *g, int leg, td_tra
    could not show); o: the dead leg, oleg its side */
 static int td_dead_lead_descent(td_state *s, double t, const td_leg *g, const td_leg *o, int oleg,
                                 td_transition *out) {
-    double to, x;
+    double x;
     if (o->mhf_done || !(o->t_swing > g->t_hs) || (P_ONE_STEP && o->t_swing <= s->t_last) ||
         t - o->t_swing > TD_DEAD_LEAD_RECENT_S)
         return 0;
-    to = (g->theta_to - g->ref) / s->scale;
-    if (!(to >= TD_DEAD_LEAD_TO_DEG) || (g->smin - g->ref) / s->scale < TD_DEAD_LEAD_STANCE_MIN_DEG)
+    if (!td_flexed_toe_off(s, g))
         return 0;
     x = (o->theta_mhf - o->tf) / s->scale;
     if (!dec_walk_to_stair_descent(x))
