@@ -1841,6 +1841,22 @@ def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_no_sit_down()
         assert abs(out[0].t_s - clean[0].t_s) <= 0.5, (t0 - t_sa, out[0], clean[0])
 
 
+def test_a_slow_walkers_stance_thigh_beside_a_dead_insole_is_no_sit_down_on_a_noisy_encoder():
+    """A slow walker (strides 1.8 times as long) with 1 deg of encoder noise, the right insole reading zero: stepping
+    off onto the stairs, the left stance thigh lowers the body, flexing at 30-50 deg/s, while the right swing ends
+    (its 50 ms velocity -3 deg/s).  On the 10 ms velocities, noise had both thighs flexing, alike: a sit-down's
+    onset, W->S, and the whole flight read as sitting.  Beside a dead insole both must flex on the 50 ms
+    velocities (every sit-down event beside a dead insole measured: both at 28 deg/s or more)."""
+    from transition_detector import faults
+
+    rec = simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
+                   Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
+    rep = replay(faults.zero_insole(rec, "right", float(rec.t_s[0]) + 4.0), Detector.from_yaml())
+    assert [t.target for t in rep.transitions] == [Mode.STAIR_DESCENT, Mode.WALK]
+    labelled = [c.t_s for c in rec.changes()]
+    assert all(abs(t.t_s - c) < 0.5 for t, c in zip(rep.transitions, labelled))
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_a_dead_insole_that_reads_again_as_its_foot_lands_on_the_floor_still_lets_the_descent_end(seed):
     """An insole that reads again mid-stance gives no heel strike (`revive`), so when the fault ends just as that
@@ -1919,6 +1935,20 @@ def test_a_dead_insoles_swing_starts_no_peak_on_encoder_noise(seed):
     rep = replay(bad, Detector.from_yaml())
     assert [t.target for t in rep.transitions] == [Mode.STAIR_ASCENT, Mode.WALK]
     assert rep.transitions[1].feature in ("stance_min", "contra_hs")
+
+
+@pytest.mark.parametrize("seed, leg", [(1, "right"), (5, "right"), (9, "right"), (8, "left")])
+def test_a_dead_insoles_swing_peak_is_judged_on_the_slow_velocity_too(seed, leg):
+    """With 1.5 deg of encoder noise a dead leg's thigh, starting its stair swing, can rise 5 deg above its lowest
+    angle and fall back for one sample (the 10 ms velocity turns negative): that was a "peak" 5 deg above the
+    stance (ICF-1 0.7-2.6 deg on helper-30's stairs), so SA->W mid-flight and W->SA at the next swing.  The thigh-only
+    peak also needs the velocity low-passed over 50 ms (``vs``) to have stopped rising."""
+    from transition_detector import faults
+
+    rec = simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2", Subject(name="a", rate_hz=200.0, noise_deg=1.5),
+                   seed=seed)
+    rep = replay(faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0), Detector.from_yaml())
+    assert [t.target for t in rep.transitions] == [Mode.STAIR_ASCENT, Mode.WALK]
 
 
 @pytest.mark.parametrize("seed", (3, 5, 6))

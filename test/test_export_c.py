@@ -724,3 +724,20 @@ def test_a_first_descent_step_whose_trailing_knee_bends_little_is_the_same(lib, 
     sd = [t for t in trs if t[2] == int(Mode.STAIR_DESCENT)]
     at_to = abs(rec.t_s[sd[0][0]] - t_to) < 0.011
     assert len(sd) == 1 and at_to == (toe_off_deg is None)
+
+
+@pytest.mark.parametrize("seed, leg", [(1, "right"), (8, "left")])
+def test_a_dead_insoles_noisy_swing_peak_is_the_same(lib, seed, leg):
+    rec = synth.simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2",
+                         synth.Subject(name="a", rate_hz=200.0, noise_deg=1.5), seed=seed)
+    bad = faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0)
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead, a noisy ascent")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]
+
+
+def test_a_slow_walkers_stance_thigh_beside_a_dead_insole_is_the_same(lib):
+    rec = synth.simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
+                         synth.Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
+    bad = faults.zero_insole(rec, "right", float(rec.t_s[0]) + 4.0)
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "slow walker beside a dead insole")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_DESCENT), int(Mode.WALK)]

@@ -91,7 +91,10 @@ _STANCE_MIN_MARGIN_DEG = 4.0
 _DS_BACK_DPS = 60.0
 #: at a sit crossing neither thigh moves faster than this many times the other's speed plus the slack (every
 #: sit-down and stand-up crossing of the synthetic and independent generators, faults or none: at most 2 deg/s
-#: over 4 times; a swing beside a dead insole: 206 against 12 deg/s)
+#: over 4 times; a swing beside a dead insole: 206 against 12 deg/s).  On the 50 ms velocities: 573 sit-down
+#: events beside a dead insole (helper-32's sit/stand, synthetic seed 1000, helper-30's stairs; zero and stuck
+#: insoles) at most 4 deg/s *under* 4 times, where the 10 ms velocity of a noisy encoder put 14 of them over the slack
+#: (/work/scratch/s31/crossprobe.py)
 _SIT_SPEED_RATIO = 4.0
 _SIT_SPEED_SLACK_DPS = 60.0
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
@@ -418,7 +421,7 @@ class _Leg:
                 self.sstart = tf
             if v > self._vmin:
                 self.fast = True
-            elif v <= 0.0 and self.fast:
+            elif v <= 0.0 and self.fast and self.vs <= 0.0:  # (the slow velocity too: one noisy sample is no peak)
                 if self.smax - self.sstart < _MHF_MIN_RISE_DEG:
                     self.fast = False  # a wobble as the swing begins, not its peak: wait for that
                     return 0
@@ -1293,8 +1296,13 @@ class Detector:
         # alike, as with both feet planted the pelvis turns both thighs, a swing moves one alone (W->S at ICF-3
         # 206 deg/s, the stance thigh at 12); both speeds are > 0 here.  With both insoles live the double support
         # keeps swings out.
-        if dead and leg.v > 0.0 and other.tf < other._b and (leg.v > _SIT_SPEED_RATIO * other.v + _SIT_SPEED_SLACK_DPS
-                                     or other.v > _SIT_SPEED_RATIO * leg.v + _SIT_SPEED_SLACK_DPS):
+        # (both flexing, and alike, on their speeds low-passed over 50 ms, `vs`: 0.5-1 deg of encoder noise moves the
+        # 10 ms velocity of a thigh standing still by +-50 deg/s, so a descent's slow trailing swing at 67 deg/s beside
+        # a still stance thigh read as alike, and a slow walker's stance thigh lowering the body at 50 deg/s beside
+        # a swing ending read as both flexing: W->S)
+        if dead and leg.v > 0.0 and other.tf < other._b and (
+                leg.vs <= 0.0 or other.vs <= 0.0 or leg.vs > _SIT_SPEED_RATIO * other.vs + _SIT_SPEED_SLACK_DPS
+                or other.vs > _SIT_SPEED_RATIO * leg.vs + _SIT_SPEED_SLACK_DPS):
             return ev
         if (cross or sink) and (leg.contact or leg.dead) and (other.contact or other.dead) and \
                 t_s - max(-_INF if leg.dead else leg.t_change, -_INF if other.dead else other.t_change) >= self._sit_ds:

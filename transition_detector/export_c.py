@@ -742,7 +742,7 @@ static int leg_step(td_leg *g, double t, double theta, double load, double a, do
                 g->sstart = tf;
             if (v > P_VMIN) {
                 g->fast = 1;
-            } else if (v <= 0.0 && g->fast) {
+            } else if (v <= 0.0 && g->fast && g->vs <= 0.0) {
                 if (g->smax - g->sstart < TD_MHF_MIN_RISE_DEG) {
                     g->fast = 0; /* a wobble as the swing begins, not its peak: wait for that */
                 } else {
@@ -1142,8 +1142,9 @@ static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, c
         return ev;
     /* flexing beside a dead insole, the other thigh not yet on the seat: both alike (TD_SIT_SPEED_RATIO,
        TD_SIT_SPEED_SLACK_DPS); both > 0 here */
-    if (dead && g->v > 0.0 && o->tf < o->b && (g->v > TD_SIT_SPEED_RATIO * o->v + TD_SIT_SPEED_SLACK_DPS
-                               || o->v > TD_SIT_SPEED_RATIO * g->v + TD_SIT_SPEED_SLACK_DPS))
+    if (dead && g->v > 0.0 && o->tf < o->b && (g->vs <= 0.0 || o->vs <= 0.0
+                               || g->vs > TD_SIT_SPEED_RATIO * o->vs + TD_SIT_SPEED_SLACK_DPS
+                               || o->vs > TD_SIT_SPEED_RATIO * g->vs + TD_SIT_SPEED_SLACK_DPS))
         return ev;
     if ((cross || sink) && (g->contact || g->dead) && (o->contact || o->dead)) {
         a = g->dead ? -INFINITY : g->t_change;
