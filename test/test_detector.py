@@ -1857,6 +1857,20 @@ def test_a_slow_walkers_stance_thigh_beside_a_dead_insole_is_no_sit_down_on_a_no
     assert all(abs(t.t_s - c) < 0.5 for t, c in zip(rep.transitions, labelled))
 
 
+def test_a_slow_swing_under_the_quiet_speed_is_no_quiet_standing():
+    """The same slow walker, the left insole reading zero: mid-flight its left thigh swings at 20-30 deg/s, under
+    `standing_quiet_dps` on the 50 ms velocity, with the right thigh near standing, and the dead foot reads "may be
+    loaded": that was 0.5 s of quiet standing, SD->W mid-flight and W->SD 0.7 s later.  A thigh that has travelled
+    _QUIET_DRIFT_DEG since the stillness began is moving, however slowly: it ends no stair mode."""
+    from transition_detector import faults
+
+    rec = simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
+                   Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
+    rep = replay(faults.zero_insole(rec, "left", float(rec.t_s[0]) + 4.0), Detector.from_yaml())
+    assert [t.target for t in rep.transitions] == [Mode.STAIR_DESCENT, Mode.WALK]
+    assert rep.transitions[1].feature != "standing_s"
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_a_dead_insole_that_reads_again_as_its_foot_lands_on_the_floor_still_lets_the_descent_end(seed):
     """An insole that reads again mid-stance gives no heel strike (`revive`), so when the fault ends just as that

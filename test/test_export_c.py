@@ -741,3 +741,11 @@ def test_a_slow_walkers_stance_thigh_beside_a_dead_insole_is_the_same(lib):
     bad = faults.zero_insole(rec, "right", float(rec.t_s[0]) + 4.0)
     trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "slow walker beside a dead insole")
     assert [t[2] for t in trs] == [int(Mode.STAIR_DESCENT), int(Mode.WALK)]
+
+
+def test_a_slow_swing_under_the_quiet_speed_is_the_same(lib):
+    rec = synth.simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
+                         synth.Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
+    bad = faults.zero_insole(rec, "left", float(rec.t_s[0]) + 4.0)
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "slow swing beside a dead insole")
+    assert [t[2] for t in trs] == [int(Mode.STAIR_DESCENT), int(Mode.WALK)]

@@ -96,6 +96,10 @@ _DS_BACK_DPS = 60.0
 #: insoles) at most 4 deg/s *under* 4 times, where the 10 ms velocity of a noisy encoder put 14 of them over the slack
 #: (/work/scratch/s31/crossprobe.py)
 _SIT_SPEED_RATIO = 4.0
+#: quiet standing ends a stair mode only with neither thigh more than this far from where it stood when the
+#: stillness (or the last such drift) began: a standing thigh sways a degree or two; a slow walker's swing under the
+#: quiet speed travels 10-15 deg in standing_hold_s
+_QUIET_DRIFT_DEG = 5.0
 _SIT_SPEED_SLACK_DPS = 60.0
 _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both leaving together (a hop)
 #: walking, each foot swings while the other stands: an insole that read loaded all through a stance of the other
@@ -673,6 +677,8 @@ class Detector:
         self._stale = True
         self._started = False
         self._quiet_since = _INF
+        self._drift_since = -_INF  # the last time a thigh drifted _QUIET_DRIFT_DEG while still
+        self._quiet_l = self._quiet_r = 0.0  # where the thighs stood then (read once _quiet_since is set)
         self._upright_since = _INF
         self._stop_t = -_INF  # the last stair mode ended by standing upright (_STAIR_STOP_S), and which mode it was
         self._stop_from = Mode.WALK
@@ -1351,9 +1357,16 @@ class Detector:
         else:
             self._upright_since = _INF
         if still:
-            if self._quiet_since == _INF:
-                self._quiet_since = t_s
-            elif t_s - self._quiet_since >= self._quiet_hold:
+            if self._quiet_since == _INF or not (-_QUIET_DRIFT_DEG <= left.tf - self._quiet_l <= _QUIET_DRIFT_DEG
+                                                 and -_QUIET_DRIFT_DEG <= right.tf - self._quiet_r <= _QUIET_DRIFT_DEG):
+                # (a thigh that has travelled since the stillness began is moving, however slowly: it ends no stair
+                # mode, see _standing_walk; the standing angles are learnt as before)
+                if self._quiet_since == _INF:
+                    self._quiet_since = t_s
+                self._drift_since = t_s
+                self._quiet_l = left.tf
+                self._quiet_r = right.tf
+            if t_s - self._quiet_since >= self._quiet_hold:
                 self._learn_standing(dt, left, right)
                 if not (left.dead or right.dead):
                     w = self._w_stand
@@ -1534,16 +1547,19 @@ class Detector:
         """Standing still ends a stair mode (``standing_ends_stairs``); for a step-to wearer only after
         ``_STEP_TO_HOLD_S`` (or ``standing_hold_s``, if longer).  A stop standing upright (both feet on one
         level) in a stair mode the detector found is remembered: the stairs resuming soon after it show step-to."""
+        since = self._quiet_since if self._quiet_since > self._drift_since else self._drift_since
         if self._step_to:
             hold = self._quiet_hold if self._quiet_hold > _STEP_TO_HOLD_S else _STEP_TO_HOLD_S
-            if t_s - self._quiet_since < hold:
+            if t_s - since < hold:
                 return None
-            x, cut, why = t_s - self._quiet_since, hold, "quiet standing (a step-to wearer)"
-        elif t_s - self._quiet_since >= self._quiet_hold:
-            x, cut, why = t_s - self._quiet_since, self._quiet_hold, "quiet standing"
-        else:
+            x, cut, why = t_s - since, hold, "quiet standing (a step-to wearer)"
+        elif t_s - since >= self._quiet_hold:
+            x, cut, why = t_s - since, self._quiet_hold, "quiet standing"
+        elif t_s - self._upright_since >= _STAIR_STOP_S:
             x, cut, why = (t_s - self._upright_since, _STAIR_STOP_S,
                            "standing upright (both thighs near their standing angles)")
+        else:
+            return None  # (still, but a thigh drifted: a slow swing, not a stop)
         if self._stair_own and self._upright_since != _INF:
             self._stop_t, self._stop_from = t_s, self._mode
         return self._fire(t_s, Mode.WALK, "both", "standing_s", x, cut, why)

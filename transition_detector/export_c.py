@@ -517,6 +517,7 @@ typedef struct {
 typedef struct {
     td_leg left, right;
     int mode, initial_mode, stale, started, jump_n, ref_new; /* ref_new: no quiet standing seen yet */
+    double drift_since, quiet_l, quiet_r; /* a thigh's last drift while still, and where the thighs stood then */
     double t, fresh_from, quiet_since, upright_since, seat_since, t_last, dt_typ, spike_since, spike_t, spike_l, spike_r, jump_t, scale;
     int keep_mode; /* the restart was an angle step: keep the mode after it */
     double stop_t; /* the last stair mode ended by standing upright, and which mode it was */
@@ -618,6 +619,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SWING_NOISE_TAU_S 0.1 /* detector._SWING_NOISE_TAU_S */
 #define TD_DROPOUT_RATIO 1.5 /* detector._DROPOUT_RATIO */
 #define TD_SIT_SPEED_RATIO 4.0 /* detector._SIT_SPEED_RATIO */
+#define TD_QUIET_DRIFT_DEG 5.0 /* detector._QUIET_DRIFT_DEG */
 #define TD_SIT_SPEED_SLACK_DPS 60.0 /* detector._SIT_SPEED_SLACK_DPS */
 #define TD_STANCE_MIN_MARGIN_DEG 4.0 /* detector._STANCE_MIN_MARGIN_DEG */
 #define TD_DS_BACK_DPS 60.0 /* detector._DS_BACK_DPS */
@@ -1206,9 +1208,16 @@ static int td_quiet(td_state *s, double t, double dt, double load, int still) {
         s->upright_since = INFINITY;
     }
     if (still) {
-        if (s->quiet_since == INFINITY) {
-            s->quiet_since = t;
-        } else if (t - s->quiet_since >= P_QUIET_HOLD) {
+        /* (a thigh that has travelled TD_QUIET_DRIFT_DEG since the stillness began is moving: no stair mode ends) */
+        if (s->quiet_since == INFINITY || !(-TD_QUIET_DRIFT_DEG <= L->tf - s->quiet_l && L->tf - s->quiet_l <= TD_QUIET_DRIFT_DEG
+                                            && -TD_QUIET_DRIFT_DEG <= R->tf - s->quiet_r && R->tf - s->quiet_r <= TD_QUIET_DRIFT_DEG)) {
+            if (s->quiet_since == INFINITY)
+                s->quiet_since = t;
+            s->drift_since = t;
+            s->quiet_l = L->tf;
+            s->quiet_r = R->tf;
+        }
+        if (t - s->quiet_since >= P_QUIET_HOLD) {
             td_learn_standing(s, dt);
             if (!(L->dead || R->dead)) {
                 w = s->w_stand;
@@ -1527,6 +1536,8 @@ void td_reset(td_state *s) {
     s->stale = 1;
     s->started = 0;
     s->quiet_since = INFINITY;
+    s->drift_since = -INFINITY;
+    s->quiet_l = s->quiet_r = 0.0;
     s->upright_since = INFINITY;
     s->stop_t = -INFINITY;
     s->stop_from = TD_WALK;
@@ -1746,17 +1757,20 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (td_quiet(s, t, dt, ll + lr, still) && (s->mode == TD_STAIR_ASCENT || s->mode == TD_STAIR_DESCENT) && P_ENDS_STAIRS &&
             !s->stale && !s->held) {
             double hold = P_QUIET_HOLD > TD_STEP_TO_HOLD_S ? P_QUIET_HOLD : TD_STEP_TO_HOLD_S, x, cut;
+            double since = s->quiet_since > s->drift_since ? s->quiet_since : s->drift_since;
+            int ok = 1;
             if (s->step_to) { /* a step-to wearer: quiet standing for hold only */
-                x = t - s->quiet_since;
+                x = t - since;
                 cut = hold;
-            } else if (t - s->quiet_since >= P_QUIET_HOLD) {
-                x = t - s->quiet_since;
+            } else if (t - since >= P_QUIET_HOLD) {
+                x = t - since;
                 cut = P_QUIET_HOLD;
             } else {
                 x = t - s->upright_since;
                 cut = TD_STAIR_STOP_S;
+                ok = x >= TD_STAIR_STOP_S; /* (still, but a thigh drifted: a slow swing, not a stop) */
             }
-            if (!s->step_to || x >= hold) {
+            if (ok && (!s->step_to || x >= hold)) {
                 if (s->stair_own && s->upright_since != INFINITY) {
                     s->stop_t = t;
                     s->stop_from = s->mode;
