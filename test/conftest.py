@@ -311,3 +311,25 @@ def shallow_trailing_knee_descent(seed=3, at_hs_deg=2.0, toe_off_deg=None):
     keys_t = [t[i_hs] - 0.3, t[i_hs], t[i_to] - 0.02 if toe_off_deg is None else t[i_to], t[i_to] + 0.3]
     th -= np.interp(t, keys_t, [0.0, d_hs, 0.0 if toe_off_deg is None else d_to, 0.0], left=0.0, right=0.0)
     return replace(rec, **{f"thigh_{trail}_deg": th}), float(t[i_hs]), float(t[i_to])
+
+
+def ascent_with_an_insole_zero(seed, leg, noise_deg):
+    """A 200 Hz walk up one flight with ``noise_deg`` of encoder noise, ``leg``'s insole reading zero from 4 s on:
+    the dead-insole swing-peak tests start from it."""
+    from transition_detector import faults
+    from transition_detector.synth import Subject, simulate
+
+    rec = simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2", Subject(name="a", rate_hz=200.0, noise_deg=noise_deg),
+                   seed=seed)
+    return faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0)
+
+
+def slow_walker_descent_with_an_insole_zero(leg):
+    """A slow walker (strides 1.8 times as long, 1 deg of encoder noise, 100 Hz) down one flight, ``leg``'s insole
+    reading zero from 4 s on (its labels as recorded)."""
+    from transition_detector import faults
+    from transition_detector.synth import Subject, simulate
+
+    rec = simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
+                   Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
+    return faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0)

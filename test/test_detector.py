@@ -1847,13 +1847,12 @@ def test_a_slow_walkers_stance_thigh_beside_a_dead_insole_is_no_sit_down_on_a_no
     (its 50 ms velocity -3 deg/s).  On the 10 ms velocities, noise had both thighs flexing, alike: a sit-down's
     onset, W->S, and the whole flight read as sitting.  Beside a dead insole both must flex on the 50 ms
     velocities (every sit-down event beside a dead insole measured: both at 28 deg/s or more)."""
-    from transition_detector import faults
+    from conftest import slow_walker_descent_with_an_insole_zero
 
-    rec = simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
-                   Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
-    rep = replay(faults.zero_insole(rec, "right", float(rec.t_s[0]) + 4.0), Detector.from_yaml())
+    bad = slow_walker_descent_with_an_insole_zero("right")
+    rep = replay(bad, Detector.from_yaml())
     assert [t.target for t in rep.transitions] == [Mode.STAIR_DESCENT, Mode.WALK]
-    labelled = [c.t_s for c in rec.changes()]
+    labelled = [c.t_s for c in bad.changes()]
     assert all(abs(t.t_s - c) < 0.5 for t, c in zip(rep.transitions, labelled))
 
 
@@ -1862,11 +1861,9 @@ def test_a_slow_swing_under_the_quiet_speed_is_no_quiet_standing():
     `standing_quiet_dps` on the 50 ms velocity, with the right thigh near standing, and the dead foot reads "may be
     loaded": that was 0.5 s of quiet standing, SD->W mid-flight and W->SD 0.7 s later.  A thigh that has travelled
     _QUIET_DRIFT_DEG since the stillness began is moving, however slowly: it ends no stair mode."""
-    from transition_detector import faults
+    from conftest import slow_walker_descent_with_an_insole_zero
 
-    rec = simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
-                   Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
-    rep = replay(faults.zero_insole(rec, "left", float(rec.t_s[0]) + 4.0), Detector.from_yaml())
+    rep = replay(slow_walker_descent_with_an_insole_zero("left"), Detector.from_yaml())
     assert [t.target for t in rep.transitions] == [Mode.STAIR_DESCENT, Mode.WALK]
     assert rep.transitions[1].feature != "standing_s"
 
@@ -1941,12 +1938,9 @@ def test_a_dead_insoles_swing_starts_no_peak_on_encoder_noise(seed):
     from stance to swing made a "peak" of the swing's first samples (ICF-1 -1.6 to -2.9 deg in an ascent: SA->W
     mid-flight, then W->SA at the next swing).  As with a live insole, the peak must stand _MHF_MIN_RISE_DEG
     above the lowest angle before it."""
-    from transition_detector import faults
+    from conftest import ascent_with_an_insole_zero
 
-    rec = simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2", Subject(name="a", rate_hz=200.0, noise_deg=0.5),
-                   seed=seed)
-    bad = faults.zero_insole(rec, "left", float(rec.t_s[0]) + 4.0)
-    rep = replay(bad, Detector.from_yaml())
+    rep = replay(ascent_with_an_insole_zero(seed, "left", 0.5), Detector.from_yaml())
     assert [t.target for t in rep.transitions] == [Mode.STAIR_ASCENT, Mode.WALK]
     assert rep.transitions[1].feature in ("stance_min", "contra_hs")
 
@@ -1957,11 +1951,9 @@ def test_a_dead_insoles_swing_peak_is_judged_on_the_slow_velocity_too(seed, leg)
     angle and fall back for one sample (the 10 ms velocity turns negative): that was a "peak" 5 deg above the
     stance (ICF-1 0.7-2.6 deg on helper-30's stairs), so SA->W mid-flight and W->SA at the next swing.  The thigh-only
     peak also needs the velocity low-passed over 50 ms (``vs``) to have stopped rising."""
-    from transition_detector import faults
+    from conftest import ascent_with_an_insole_zero
 
-    rec = simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2", Subject(name="a", rate_hz=200.0, noise_deg=1.5),
-                   seed=seed)
-    rep = replay(faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0), Detector.from_yaml())
+    rep = replay(ascent_with_an_insole_zero(seed, leg, 1.5), Detector.from_yaml())
     assert [t.target for t in rep.transitions] == [Mode.STAIR_ASCENT, Mode.WALK]
 
 

@@ -614,9 +614,9 @@ def test_a_noisy_encoder_learning_the_standing_angle_is_the_same(lib):
 
 
 def test_a_dead_insoles_noisy_swing_start_is_the_same(lib):
-    rec = synth.simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2",
-                         synth.Subject(name="a", rate_hz=200.0, noise_deg=0.5), seed=0)
-    bad = faults.zero_insole(rec, "left", float(rec.t_s[0]) + 4.0)
+    from conftest import ascent_with_an_insole_zero
+
+    bad = ascent_with_an_insole_zero(0, "left", 0.5)
     trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "dead insole, noisy swing start")
     assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]
 
@@ -728,24 +728,17 @@ def test_a_first_descent_step_whose_trailing_knee_bends_little_is_the_same(lib, 
 
 @pytest.mark.parametrize("seed, leg", [(1, "right"), (8, "left")])
 def test_a_dead_insoles_noisy_swing_peak_is_the_same(lib, seed, leg):
-    rec = synth.simulate("stand:2,walk:6,stairs_up:12,walk:6,stand:2",
-                         synth.Subject(name="a", rate_hz=200.0, noise_deg=1.5), seed=seed)
-    bad = faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0)
+    from conftest import ascent_with_an_insole_zero
+
+    bad = ascent_with_an_insole_zero(seed, leg, 1.5)
     trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), f"{leg} insole dead, a noisy ascent")
     assert [t[2] for t in trs] == [int(Mode.STAIR_ASCENT), int(Mode.WALK)]
 
 
-def test_a_slow_walkers_stance_thigh_beside_a_dead_insole_is_the_same(lib):
-    rec = synth.simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
-                         synth.Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
-    bad = faults.zero_insole(rec, "right", float(rec.t_s[0]) + 4.0)
-    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "slow walker beside a dead insole")
-    assert [t[2] for t in trs] == [int(Mode.STAIR_DESCENT), int(Mode.WALK)]
+@pytest.mark.parametrize("leg, what", [("right", "a slow walker's stance thigh beside a dead insole (no sit-down)"),
+                                       ("left", "a slow swing under the quiet speed (no quiet standing)")])
+def test_a_slow_walker_beside_a_dead_insole_is_the_same(lib, leg, what):
+    from conftest import slow_walker_descent_with_an_insole_zero
 
-
-def test_a_slow_swing_under_the_quiet_speed_is_the_same(lib):
-    rec = synth.simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
-                         synth.Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
-    bad = faults.zero_insole(rec, "left", float(rec.t_s[0]) + 4.0)
-    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "slow swing beside a dead insole")
+    trs = _assert_same(_rows(slow_walker_descent_with_an_insole_zero(leg)), Detector.from_yaml(), CDetector(lib), what)
     assert [t[2] for t in trs] == [int(Mode.STAIR_DESCENT), int(Mode.WALK)]
