@@ -333,3 +333,32 @@ def slow_walker_descent_with_an_insole_zero(leg):
     rec = simulate("stand:2,walk:6,stairs_down:10,walk:6,stand:2",
                    Subject(name="a", rate_hz=100.0, noise_deg=1.0, cadence_scale=1.8), seed=4)
     return faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0)
+
+
+def fast_climber_with_a_low_first_stair_swing():
+    """helper-37's S3737-13 (/work/scratch/probe37): a wearer with the range of motion x 1.23 and a cadence scale of
+    0.84 (brisk), whose first stair swing of each flight peaks 3-8 deg lower than the rest, at or just under the
+    W->SA cut: W->SA falls to the second stair swing, whose stance thigh lifts the body off the first stair going
+    back at 141 deg/s (labels as simulated; the flights' W->SA labels at 4.255, 14.58 and 24.825 s)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from transition_detector import synth
+
+    first = synth._stair_first
+
+    def lower(p, level):
+        q = first(p, level)
+        d = float(np.random.default_rng(int(abs(p.peak) * 1e6) % 2**31).uniform(3.0, 8.0))
+        return replace(q, peak=q.peak - d, hs=q.hs - d)
+
+    subj = replace(synth.population(30, 3737)[13], rom_scale=1.2254900869332341, stair_peak_deg=48.10709336564742,
+                   cadence_scale=0.8368792617481294)
+    course = ("stand:1.5,walk:6,stairs_up:5,walk:4,stand:1,walk:4,walk_fast:5,stairs_up:5,walk:3,stand:1,"
+              "walk:3,walk_fast:7,stairs_up:4,walk:3,stairs_down:4,walk:3,stand:1.5")
+    synth._stair_first = lower
+    try:
+        return synth.simulate(course, subj, seed=802461349, name="S3737-13")
+    finally:
+        synth._stair_first = first

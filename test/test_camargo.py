@@ -84,15 +84,18 @@ def test_a_stopping_step_on_a_constant_kinematic_load_waits_for_its_toe_off():
     assert replay(late, Detector.from_yaml()).transitions == []
 
 
-def test_a_level_swing_peak_read_with_the_other_foot_off_is_no_stair_ascent():
+def test_a_level_swing_peak_read_with_the_other_foot_off_is_no_stair_ascent(monkeypatch):
     """cw_fast with the range of motion x 1.3 about 5 deg (a larger, faster wearer): its swings peak at ICF-1
     44-47 deg, above the W->SA cut, and the peak is read at the landing, when the other foot has already left
     the ground and its thigh swings forward (18.86 s: other foot airborne).  A stair swing peaks while the other
     leg lifts the body from the step below: W->SA at an MHF needs the other foot down and its thigh moving
     forward no faster than ``ascent_other_max_dps`` (0: extending).  Off, the trial gives two W->SA / SA->W pairs;
-    on, only the one whose other foot is down and thigh extending (22.42 s)."""
+    on, only the one whose other foot is down and thigh extending (22.42 s), and only without the stance-speed
+    rule (next test)."""
+    import transition_detector.detector as detector_module
     from transition_detector.modes import Mode
 
+    monkeypatch.setattr(detector_module, "_SA_STANCE_BACK_DPS", float("inf"))
     (path,) = [p for p in TRIALS if "cw_fast" in str(p) and "ccw" not in str(p)]
     rec = read_camargo(path)
     big = larger_wearer(rec, 1.3, 5.0, 5.0)
@@ -101,6 +104,25 @@ def test_a_level_swing_peak_read_with_the_other_foot_off_is_no_stair_ascent():
     on = [tr for tr in replay(big, Detector.from_yaml()).transitions if tr.target is Mode.STAIR_ASCENT]
     assert [round(tr.t_s, 2) for tr in off] == [18.86, 22.16]
     assert [round(tr.t_s, 2) for tr in on] == [22.42]
+
+
+@pytest.mark.parametrize("trial, scale", (("cw_fast", 1.3), ("cw_fast", 1.2), ("ccw_fast", 1.3)))
+def test_a_fast_level_swing_over_the_w_sa_cut_with_the_stance_thigh_going_back_fast_is_no_stair_ascent(
+        monkeypatch, trial, scale):
+    """The fast trials with the range of motion x 1.2-1.3 (a larger, faster wearer) swing once 2-6 deg over the W->SA
+    cut with the other foot down and its thigh extending (cw_fast 22.42 s, ccw_fast 13.30 s): W->SA, SA->W at the
+    next swing.  A stance thigh turns with the body's forward speed: there it went back at 190-250 deg/s (50 ms
+    velocity), at the first stair swing's peak at 19-90 deg/s (synthetic and helper-30's stairs).  Within 8 deg of
+    the cut, W->SA needs it going back no faster than 120 deg/s; without that rule the pair comes back."""
+    import transition_detector.detector as detector_module
+    from transition_detector.modes import Mode
+
+    (path,) = [p for p in TRIALS if p.stem.startswith("levelground_" + trial)]
+    big = larger_wearer(read_camargo(path), scale, 5.0, 5.0)
+    assert replay(big, Detector.from_yaml()).transitions == []
+    monkeypatch.setattr(detector_module, "_SA_STANCE_BACK_DPS", float("inf"))
+    without = replay(big, Detector.from_yaml()).transitions
+    assert [tr.target for tr in without] == [Mode.STAIR_ASCENT, Mode.WALK]
 
 
 @pytest.mark.parametrize("fault", ("zero_insole", "stuck_insole"))

@@ -1761,6 +1761,27 @@ def test_the_double_support_reading_leaves_a_stair_stance_that_turns_near_the_cu
     assert [tr.name for tr in out] == ["walk_to_stair_ascent", "stair_ascent_to_walk"], out
 
 
+def test_a_second_stair_swing_whose_stance_lifts_the_body_fast_is_still_a_stair_ascent(monkeypatch):
+    """Near the W->SA cut an MHF whose other thigh goes back faster than 120 deg/s is a fast level swing's
+    (``_SA_STANCE_BACK_DPS``), but only on a level stance: when a flight's first stair swing peaks under the cut
+    (helper-37's brisk, large-strided climber), the second swing's stance thigh lifts the body off the first stair,
+    going back at 141 deg/s while still in front of standing.  Judged there too, W->SA came a swing later, 1.38 s
+    after the label (the window ends at 1.5 s)."""
+    from conftest import fast_climber_with_a_low_first_stair_swing
+
+    import transition_detector.detector as detector_module
+
+    rec = fast_climber_with_a_low_first_stair_swing()
+
+    def ascents():
+        return [round(tr.t_s, 3) for tr in replay(rec, Detector.from_yaml()).transitions
+                if tr.target is Mode.STAIR_ASCENT]
+
+    assert ascents() == [4.545, 15.485, 25.17]  # the second flight's label at 14.58 s: 0.905 s, at its second swing
+    monkeypatch.setattr(detector_module, "_SA_LEVEL_STANCE_DEG", math.inf)
+    assert ascents() == [4.545, 15.96, 25.17]
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_a_low_stair_swing_under_the_w_sa_cut_is_caught_at_its_landing(seed):
     """A wearer whose stair swings peak lower (stair_peak_deg 46: ICF-1 about 40 deg, a few degrees under the

@@ -381,6 +381,26 @@ def test_the_clock_step_tolerance_is_the_cores(tmp_path):
     assert f"#define TD_CLOCK_BACK_S {CLOCK_BACK_S!r} " in c_path.read_text()
 
 
+def test_every_constant_the_c_source_names_as_the_cores_has_the_cores_value(tmp_path):
+    """A ``#define TD_... value /* detector._NAME */`` carries the Python core's constant: a constant changed on one
+    side only would keep most twin tests equal (only the cases near it differ)."""
+    import re
+
+    c_path, _ = export_c(None, tmp_path)
+    found = re.findall(r"#define (TD_\w+) \(?(-?[0-9.e+]+)\)? /\* detector\.(\w+) \*/", c_path.read_text())
+    assert len(found) > 30
+    for c_name, value, py_name in found:
+        assert float(value) == float(getattr(detector_module, py_name)), (c_name, py_name)
+
+
+def test_a_second_stair_swing_whose_stance_lifts_the_body_fast_is_the_same(lib):
+    from conftest import fast_climber_with_a_low_first_stair_swing
+
+    rec = fast_climber_with_a_low_first_stair_swing()
+    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "fast stance on the first stair")
+    assert [t[2] for t in trs].count(int(Mode.STAIR_ASCENT)) == 3
+
+
 def test_a_step_to_wearer_is_left_to_quiet_standing_the_same(lib):
     from conftest import step_to_descent_rows
 
@@ -639,7 +659,9 @@ def test_a_level_swing_peak_with_the_other_foot_off_is_the_same(tmp_path, sa_oth
     c_path = tmp_path / "td_detector.c"
     c_path.write_text(src)
     trs = _assert_same(_rows(big), Detector(cfg), CDetector(load_library(compile_shared(c_path))), "other foot off")
-    assert trs
+    # off: two W->SA / SA->W pairs; on, the one swing with the other foot down has its stance thigh going back at
+    # 215 deg/s (Detector._SA_STANCE_BACK_DPS): none
+    assert len(trs) == (4 if sa_other == 5000.0 else 0)
 
 
 @pytest.mark.parametrize("leg", ["left", "right"])

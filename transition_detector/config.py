@@ -167,6 +167,9 @@ PARAMETERS: dict[str, ParamSpec] = {
         "other leg lifts the body from the step below, its thigh extending; a level step's peak read at its "
         "landing finds the other foot off or its thigh swinging forward, and a descent's stance thigh flexes as "
         "the body is lowered (a stair swing refused so is still caught at its landing, ascent_hs_angle_deg); "
+        "on, a peak within 8 deg of the W->SA cut also needs that thigh, if it stands 1 deg or more behind "
+        "standing (a stance on the level), going back no faster than 120 deg/s (a stance thigh turns with the "
+        "body's forward speed: 19-106 deg/s at a first stair swing's peak, 165-250 in fast level walking); "
         "5000 = off",
     ),
     "stair_hysteresis_deg": ParamSpec(

@@ -111,6 +111,21 @@ _FLIGHT_LEAD_S = 0.1  # the other foot left this much before this one: not both 
 #: preloaded (pressed in the shoe, or its zero taken too low, by more than contact_off_n): named ``preloaded`` and
 #: read as dead (its swings from the thigh) until it reads below contact_off_n again, or a restart
 _PRELOAD_STANCE_S = 2.5
+#: W->SA at a swing's flexion peak less than this far above the cut needs the other thigh to go back no faster than
+#: ``_SA_STANCE_BACK_DPS`` (the 50 ms velocity): a stance thigh turns at about the body's forward speed over the leg's
+#: length.  At the first stair swing's peak the wearer has slowed for the step, and the stance thigh went back at
+#: 19-90 deg/s (every W->SA candidate of synthetic seeds 1000 / 5000, misaligned seed 1000 and helper-30's out20 /
+#: out40; at most 110 over helper-37's 1 410 synthetic stair entries made brisker, larger and at 1 kHz); a fast level
+#: swing that peaks over the cut (Camargo fast trials with the range of motion x 1.15-1.3: ICF-1
+#: 41.6-47.2) has it going back at 165-250 deg/s (/work/scratch/s32/mhfhs.py).  Stair swings that peak higher keep the
+#: paper's rule alone (the band is where fast level swings reach: none of those peaked 8 deg over the cut).  Only a
+#: stance on the level is judged so: that thigh at least ``_SA_LEVEL_STANCE_DEG`` behind standing (fast level
+#: walking: 4.6-25 deg behind).  A stance on the first stair, lifting the body at a second stair swing when the
+#: first was missed, goes back at up to 168 deg/s but stands 2-9 deg in front (helper-37's stairs, /work/scratch/
+#: probe37; /work/scratch/s32/lvl.py)
+_SA_FAST_BAND_DEG = 8.0
+_SA_STANCE_BACK_DPS = 120.0
+_SA_LEVEL_STANCE_DEG = -1.0
 _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing is off the stairs: the paper's exit judges
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
 # trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
@@ -1609,15 +1624,17 @@ class Detector:
                         # above its toe-off, so a live leg's event itself keeps the stance's lowest angle as its
                         # reference (a dead leg's thigh-only peak already needs this rise)
                         continue
+                    cut = nearest_end(ends, x)
                     if target is Mode.STAIR_ASCENT and bit == _MHF:
                         o = self._right if leg is self._left else self._left
                         # (the other thigh past the sit boundary is seated, not standing on the step below: at every
                         # stair entry of the synthetic and independent stairs it stood at 12.8 deg at most; a sit-down
                         # beside a dead insole read the seated thigh's peak as a swing's, ICF-1 70-82 deg)
-                        if o.tf > o._b or self._sa_other != _INF and (o.vs > self._sa_other
-                                                                       or not (o.contact or o.dead)):
+                        if o.tf > o._b or self._sa_other != _INF and (
+                                o.vs > self._sa_other or not (o.contact or o.dead)
+                                or o.vs < -_SA_STANCE_BACK_DPS and x - cut < _SA_FAST_BAND_DEG
+                                and (o.tf - o.ref) / self._scale <= _SA_LEVEL_STANCE_DEG):
                             continue
-                    cut = nearest_end(ends, x)
                     if target is Mode.STAIR_DESCENT and self._confirm > 0.0 and self._hold_descent(
                             t_s, leg, (target, leg.name, feature, x, cut, reasons[leg.name])):
                         return None

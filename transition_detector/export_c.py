@@ -202,7 +202,7 @@ def _decide_cases(rules: dict) -> str:
             lines.append(f"                x = td_feature(s, g, {_FEAT_C[spec.feature]});\n")
             cond = [f"dec_{n}(x)"]
             if spec.target is Mode.STAIR_ASCENT and spec.event is EventKind.MHF:  # (Detector._decide)
-                cond.append("td_other_supports(s, g)")
+                cond.append(f"td_other_supports(s, g, x, near_{n}(x))")
             if m is Mode.STAIR_ASCENT and spec.target is Mode.WALK and spec.event is EventKind.MHF:
                 cond.append("!(g->theta_mhf - g->sstart < TD_MHF_MIN_RISE_DEG)")
             gate_c = {}
@@ -624,6 +624,9 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_STANCE_MIN_MARGIN_DEG 4.0 /* detector._STANCE_MIN_MARGIN_DEG */
 #define TD_DS_BACK_DPS 60.0 /* detector._DS_BACK_DPS */
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
+#define TD_SA_FAST_BAND_DEG 8.0 /* detector._SA_FAST_BAND_DEG */
+#define TD_SA_STANCE_BACK_DPS 120.0 /* detector._SA_STANCE_BACK_DPS */
+#define TD_SA_LEVEL_STANCE_DEG (-1.0) /* detector._SA_LEVEL_STANCE_DEG */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
 #define TD_DEAD_LEAD_TO_DEG 10.0 /* detector._DEAD_LEAD_TO_DEG */
@@ -979,12 +982,16 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
 
 /* Detector._decide: W->SA at an MHF only while the other foot is down (or its insole dead) and its thigh (the slow
    velocity) moves forward no faster than P_SA_OTHER (a stair swing peaks while the other leg lifts the body, its
-   thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging), and
-   never with the other thigh past the sit boundary (seated) */
-static int td_other_supports(const td_state *s, const td_leg *g) {
+   thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging), within
+   TD_SA_FAST_BAND_DEG of the cut, on a level stance (TD_SA_LEVEL_STANCE_DEG), going back no faster than
+   TD_SA_STANCE_BACK_DPS (a fast level swing's stance thigh turns with the body's forward speed), and never with the
+   other thigh past the sit boundary (seated) */
+static int td_other_supports(const td_state *s, const td_leg *g, double x, double cut) {
     const td_leg *o = g == &s->left ? &s->right : &s->left;
     return !(o->tf > o->b) && /* (and not seated: Detector._decide) */
-           (P_SA_OTHER == INFINITY || (!(o->vs > P_SA_OTHER) && (o->contact || o->dead)));
+           (P_SA_OTHER == INFINITY || (!(o->vs > P_SA_OTHER) && (o->contact || o->dead)
+                                       && !(o->vs < -TD_SA_STANCE_BACK_DPS && x - cut < TD_SA_FAST_BAND_DEG
+                                            && (o->tf - o->ref) / s->scale <= TD_SA_LEVEL_STANCE_DEG)));
 }
 
 static int td_decide(td_state *s, const td_leg *g, int leg, int ev, double t, td_transition *out) {
