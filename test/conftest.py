@@ -33,6 +33,20 @@ def larger_wearer(rec, scale, about_left, about_right):
                                thigh_right_deg=about_right + scale * (rec.thigh_right_deg - about_right))
 
 
+def homed_high_larger_wearer(rec, scale, offset_deg):
+    """``rec`` with each thigh's range of motion ``scale`` times as large about its median over the first second, then
+    ``offset_deg`` added to both (a larger wearer whose encoders were homed that far off); loads and labels as
+    recorded."""
+    import dataclasses
+
+    import numpy as np
+
+    about = [float(np.median(getattr(rec, f"thigh_{leg}_deg")[: int(rec.rate_hz)])) for leg in ("left", "right")]
+    big = larger_wearer(rec, scale, *about)
+    return dataclasses.replace(big, thigh_left_deg=big.thigh_left_deg + offset_deg,
+                               thigh_right_deg=big.thigh_right_deg + offset_deg)
+
+
 def longer_right_stride(rec, scale):
     """``rec`` with the right thigh's range of motion ``scale`` times as large about its median over the first second
     (a wearer with a longer right stride); the left thigh, loads and labels as recorded."""

@@ -125,6 +125,18 @@ def test_a_fast_level_swing_over_the_w_sa_cut_with_the_stance_thigh_going_back_f
     assert [tr.target for tr in without] == [Mode.STAIR_ASCENT, Mode.WALK]
 
 
+def test_an_encoder_offset_moves_the_sit_boundary_with_the_standing_angle():
+    """ccw_slow with each thigh's range of motion x 1.3 about its first second and 10 deg added (a larger wearer
+    whose encoders read 10 deg high): its slow swings peak over the 35 deg sit boundary (+ 3 deg of hysteresis) in a
+    long double support, and with the boundary fixed until the adaptation's 20 strides that read as a sit-down:
+    W->S at 8.67 s, S->W at 9.21 s.  The boundary stands as far above the learnt standing angle as above the default
+    (30 deg), as the adaptation already placed it: no transition."""
+    from conftest import homed_high_larger_wearer
+
+    (path,) = [p for p in TRIALS if "ccw_slow" in str(p)]
+    assert replay(homed_high_larger_wearer(read_camargo(path), 1.3, 10.0), Detector.from_yaml()).transitions == []
+
+
 @pytest.mark.parametrize("fault", ("zero_insole", "stuck_insole"))
 def test_a_heel_strike_beside_a_dead_insole_whose_thigh_swings_through_is_no_descent(fault):
     """ccw_fast with its contacts 50 ms late and the left insole dead all trial: at the right heel strike of

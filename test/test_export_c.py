@@ -401,6 +401,17 @@ def test_a_second_stair_swing_whose_stance_lifts_the_body_fast_is_the_same(lib):
     assert [t[2] for t in trs].count(int(Mode.STAIR_ASCENT)) == 3
 
 
+def test_a_sit_boundary_moved_with_the_standing_angle_is_the_same(lib):
+    from conftest import camargo_trials, homed_high_larger_wearer
+    from transition_detector.camargo import read_camargo
+
+    trials = [p for p in camargo_trials() if "ccw_slow" in str(p)]
+    if not trials:
+        pytest.skip("../shared/data/camargo_gt21 not present")
+    rec = homed_high_larger_wearer(read_camargo(trials[0]), 1.3, 10.0)
+    assert _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "encoders homed 10 deg high") == []
+
+
 def test_a_step_to_wearer_is_left_to_quiet_standing_the_same(lib):
     from conftest import step_to_descent_rows
 

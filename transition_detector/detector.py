@@ -1402,6 +1402,11 @@ class Detector:
             k = dt / (self._ref_tau + dt)
             left.ref += k * (left.tf - left.ref)
             right.ref += k * (right.tf - right.ref)
+            # the sit boundary stands as far above the wearer's standing angle as above the default (an encoder
+            # offset shifts both); the adaptation scales that span as before
+            span = (self._boundary - self._ref0) * self._scale
+            left._b = left.ref + span
+            right._b = right.ref + span
 
     def _quiet_one(self, t_s: float, dt: float, left: _Leg, right: _Leg, still: bool) -> None:
         """One foot reads loaded, the other not, both thighs upright and still for ``standing_hold_s``: the

@@ -1174,7 +1174,7 @@ static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, c
 /* _Detector._learn_standing: the standing angles, set at the first quiet standing, then followed */
 static void td_learn_standing(td_state *s, double dt) {
     td_leg *L = &s->left, *R = &s->right;
-    double k;
+    double k, span;
     if (P_LEARN_REF) {
         if (s->ref_new && -TD_STANDING_SPLIT_DEG <= L->tf - R->tf && L->tf - R->tf <= TD_STANDING_SPLIT_DEG) {
             L->ref = L->tf; /* the wearer's first quiet standing: their angles, not the default */
@@ -1184,6 +1184,9 @@ static void td_learn_standing(td_state *s, double dt) {
         k = dt / (P_REF_TAU + dt);
         L->ref += k * (L->tf - L->ref);
         R->ref += k * (R->tf - R->ref);
+        span = (P_BOUNDARY - P_REF0) * s->scale; /* the sit boundary as far above the standing angle */
+        L->b = L->ref + span;
+        R->b = R->ref + span;
     }
 }
 
