@@ -76,7 +76,9 @@ PARAMETERS: dict[str, ParamSpec] = {
         20.0, 0.0, 1000.0, "deg/s", "flexion velocity the swing must exceed before its maximum counts"
     ),
     "sit_boundary_deg": ParamSpec(
-        35.0, 10.0, 85.0, "deg", "thigh angle whose crossing (both feet loaded) is the sit event"
+        35.0, 10.0, 85.0, "deg", "thigh angle whose crossing (both feet loaded) is the sit event; once the "
+        "wearer's standing angle is learnt, it stands as far above that angle as above standing_default_deg "
+        "(times the adaptation scale)"
     ),
     "sit_hysteresis_deg": ParamSpec(
         3.0, 0.0, 20.0, "deg", "the thigh must leave the boundary by this much before it can cross again"
