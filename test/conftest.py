@@ -349,6 +349,23 @@ def slow_walker_descent_with_an_insole_zero(leg):
     return faults.zero_insole(rec, leg, float(rec.t_s[0]) + 4.0)
 
 
+HELPER37_COURSE = ("stand:1.5,walk:6,stairs_up:5,walk:4,stand:1,walk:4,walk_fast:5,stairs_up:5,walk:3,stand:1,"
+                   "walk:3,walk_fast:7,stairs_up:4,walk:3,stairs_down:4,walk:3,stand:1.5")
+
+
+def large_brisk_climber():
+    """helper-37's S3737-16 (/work/scratch/probe37, scenario "bigrom"): a wearer with the range of motion x 1.31 and a
+    cadence scale of 0.73, whose fast level swings before two of the three flights peak over the W->SA cut while
+    the stance thigh goes back fast (labels as simulated; W->SA labels at 3.88, 13.12 and 22.27 s)."""
+    from dataclasses import replace
+
+    from transition_detector import synth
+
+    subj = replace(synth.population(30, 3737)[16], rom_scale=1.3100652864193467, stair_peak_deg=48.12881969192775,
+                   cadence_scale=0.7349441687680734)
+    return synth.simulate(HELPER37_COURSE, subj, seed=1331304204, name="S3737-16")
+
+
 def fast_climber_with_a_low_first_stair_swing():
     """helper-37's S3737-13 (/work/scratch/probe37): a wearer with the range of motion x 1.23 and a cadence scale of
     0.84 (brisk), whose first stair swing of each flight peaks 3-8 deg lower than the rest, at or just under the
@@ -369,10 +386,8 @@ def fast_climber_with_a_low_first_stair_swing():
 
     subj = replace(synth.population(30, 3737)[13], rom_scale=1.2254900869332341, stair_peak_deg=48.10709336564742,
                    cadence_scale=0.8368792617481294)
-    course = ("stand:1.5,walk:6,stairs_up:5,walk:4,stand:1,walk:4,walk_fast:5,stairs_up:5,walk:3,stand:1,"
-              "walk:3,walk_fast:7,stairs_up:4,walk:3,stairs_down:4,walk:3,stand:1.5")
     synth._stair_first = lower
     try:
-        return synth.simulate(course, subj, seed=802461349, name="S3737-13")
+        return synth.simulate(HELPER37_COURSE, subj, seed=802461349, name="S3737-13")
     finally:
         synth._stair_first = first

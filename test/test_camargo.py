@@ -111,7 +111,7 @@ def test_a_fast_level_swing_over_the_w_sa_cut_with_the_stance_thigh_going_back_f
         monkeypatch, trial, scale):
     """The fast trials with the range of motion x 1.2-1.3 (a larger, faster wearer) swing once 2-6 deg over the W->SA
     cut with the other foot down and its thigh extending (cw_fast 22.42 s, ccw_fast 13.30 s): W->SA, SA->W at the
-    next swing.  A stance thigh turns with the body's forward speed: there it went back at 190-250 deg/s (50 ms
+    next swing.  A stance thigh turns with the body's forward speed: there it went back at 198-249 deg/s (50 ms
     velocity), at the first stair swing's peak at 19-90 deg/s (synthetic and helper-30's stairs).  Within 8 deg of
     the cut, W->SA needs it going back no faster than 120 deg/s; without that rule the pair comes back."""
     import transition_detector.detector as detector_module

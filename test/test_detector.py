@@ -1528,6 +1528,45 @@ def test_a_first_descent_step_whose_trailing_knee_bends_little_fires_at_the_trai
     assert len(found) == 1 and found[0].t_s > t_to + 0.3
 
 
+@pytest.mark.parametrize("seed", (4, 10))
+def test_a_first_descent_step_whose_trailing_knee_bends_little_beside_a_dead_insole_fires_as_that_thigh_rises(seed):
+    """The trailing thigh 2 deg in front of standing at the first descent heel strike (under the contra_hs gate) with
+    its insole reading zero: no toe-off to read, so the W->SD was dropped and came at the next step, 0.63-0.68 s
+    later (helper-30's ind4_s2_29 with a stuck insole: 1.67 s after the label, a false and a miss).  A dead
+    insole's toe-off is its thigh rising 2 deg over its angle at the heel strike, as for any other W->SD (a
+    stopping step's stance thigh stands still)."""
+    from conftest import shallow_trailing_knee_descent
+
+    rec, t_hs, _t_to = shallow_trailing_knee_descent(seed)
+    lead = _descents(rec)[0].leg
+    trail = "right" if lead == "left" else "left"
+    bad = faults.zero_insole(rec, trail, float(rec.t_s[0]) + 4.0)
+    det = Detector.from_yaml()
+    for row in bad.rows():
+        if det.update(*row) is not None and det.mode is Mode.STAIR_DESCENT:
+            break
+    assert 0.0 < det.last_time_s - t_hs < 0.1
+    assert det.mode_reason == f"icf2 at {lead} HS, confirmed at {trail} thigh leaving its stance (insole dead)"
+
+
+def test_a_level_heel_strike_read_late_beside_a_dead_swinging_thigh_is_not_held_as_a_shallow_descent(monkeypatch):
+    """S1000-04 with its contacts read 100 ms late and the right insole zero: the left heel strike read at 6.0 s
+    finds the right thigh 2.3 deg in front of standing (under the contra_hs gate) but already swinging at 134 deg/s.
+    A trailing thigh on the upper step flexes at 19-41 deg/s as the knee bends (helper-30's stairs with an insole
+    fault): the shallow-trailing hold beside a dead insole needs it under 80 deg/s (``_FLEXED_DEAD_DPS``); held, that
+    thigh's rise confirmed a false W->SD, then SD->W 1 s later."""
+    from itertools import islice
+
+    import transition_detector.detector as detector_module
+    from transition_detector.sources import synthetic_population
+
+    rec = next(islice(synthetic_population(12, seed=1000), 4, None))
+    bad = faults.zero_insole(faults.shift_contacts(rec, 0.1), "right", 3.0, rec.t_s[-1])
+    assert [round(tr.t_s, 2) for tr in _descents(bad) if tr.t_s < 10.0] == [1.82, 8.84]
+    monkeypatch.setattr(detector_module, "_FLEXED_DEAD_DPS", math.inf)
+    assert [round(tr.t_s, 2) for tr in _descents(bad) if tr.t_s < 10.0] == [1.82, 6.01, 8.84]
+
+
 @pytest.mark.parametrize("name, fault, t0, t1, start, stop, how", [
     # a zero left insole since 33.25 s: the first descent step's ICF-2 (13.3 deg) was short of the old 3 deg
     # margin over the cut, so W->SD came a step late (72.2 -> 73.35 s, 2.2 s after the label); the left foot leads
@@ -1759,6 +1798,26 @@ def test_the_double_support_reading_leaves_a_stair_stance_that_turns_near_the_cu
 
     out = replay(over_extended_ascent(1, 9.0), Detector.from_yaml()).transitions
     assert [tr.name for tr in out] == ["walk_to_stair_ascent", "stair_ascent_to_walk"], out
+
+
+def test_a_fast_level_swing_near_the_w_sa_cut_whose_stance_thigh_goes_back_fast_is_no_stair_ascent(monkeypatch):
+    """helper-37's large, brisk wearer: before two flights a fast level swing peaks just over the W->SA cut with the
+    other foot down and its thigh extending, so ``ascent_other_max_dps`` let it through (W->SA, SA->W 0.35 s later).
+    Its stance thigh went back faster than 120 deg/s, standing behind standing: the body moving forward fast, not
+    slowed for a step (``_SA_STANCE_BACK_DPS``)."""
+    from conftest import large_brisk_climber
+
+    import transition_detector.detector as detector_module
+
+    rec = large_brisk_climber()
+
+    def ascents():
+        return [round(tr.t_s, 2) for tr in replay(rec, Detector.from_yaml()).transitions
+                if tr.target is Mode.STAIR_ASCENT]
+
+    assert ascents() == [4.18, 13.38, 22.61]  # each 0.26-0.34 s after its label
+    monkeypatch.setattr(detector_module, "_SA_STANCE_BACK_DPS", math.inf)
+    assert ascents() == [4.18, 12.26, 13.38, 21.8, 22.61]
 
 
 def test_a_second_stair_swing_whose_stance_lifts_the_body_fast_is_still_a_stair_ascent(monkeypatch):

@@ -388,9 +388,16 @@ def test_every_constant_the_c_source_names_as_the_cores_has_the_cores_value(tmp_
 
     c_path, _ = export_c(None, tmp_path)
     found = re.findall(r"#define (TD_\w+) \(?(-?[0-9.e+]+)\)? /\* detector\.(\w+) \*/", c_path.read_text())
-    assert len(found) > 30
+    assert len(found) >= 40
     for c_name, value, py_name in found:
         assert float(value) == float(getattr(detector_module, py_name)), (c_name, py_name)
+
+
+def test_a_fast_level_swing_whose_stance_thigh_goes_back_fast_is_the_same(lib):
+    from conftest import large_brisk_climber
+
+    trs = _assert_same(_rows(large_brisk_climber()), Detector.from_yaml(), CDetector(lib), "fast level swing")
+    assert [t[2] for t in trs].count(int(Mode.STAIR_ASCENT)) == 3  # (5 without the stance-speed rule)
 
 
 def test_a_second_stair_swing_whose_stance_lifts_the_body_fast_is_the_same(lib):
@@ -410,6 +417,27 @@ def test_a_sit_boundary_moved_with_the_standing_angle_is_the_same(lib):
         pytest.skip("../shared/data/camargo_gt21 not present")
     rec = homed_high_larger_wearer(read_camargo(trials[0]), 1.3, 10.0)
     assert _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "encoders homed 10 deg high") == []
+
+
+@pytest.mark.parametrize("seed", (4, 10))
+def test_a_shallow_trailing_knee_beside_a_dead_insole_is_the_same(lib, seed):
+    from conftest import shallow_trailing_knee_descent
+
+    rec, _t_hs, _t_to = shallow_trailing_knee_descent(seed)
+    det = Detector.from_yaml()
+    lead = next(tr.leg for tr in (det.update(*row) for row in rec.rows()) if tr is not None
+                and tr.target is Mode.STAIR_DESCENT)
+    bad = faults.zero_insole(rec, "right" if lead == "left" else "left", float(rec.t_s[0]) + 4.0)
+    trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "shallow trailing knee, dead insole")
+    assert int(Mode.STAIR_DESCENT) in [t[2] for t in trs]
+
+
+def test_a_late_heel_strike_beside_a_dead_swinging_thigh_is_the_same(lib):
+    from itertools import islice
+
+    rec = next(islice(sources.synthetic_population(12, seed=1000), 4, None))
+    bad = faults.zero_insole(faults.shift_contacts(rec, 0.1), "right", 3.0, rec.t_s[-1])
+    _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "late contacts, dead swinging thigh")
 
 
 def test_a_step_to_wearer_is_left_to_quiet_standing_the_same(lib):

@@ -171,7 +171,8 @@ PARAMETERS: dict[str, ParamSpec] = {
         "the body is lowered (a stair swing refused so is still caught at its landing, ascent_hs_angle_deg); "
         "on, a peak within 8 deg of the W->SA cut also needs that thigh, if it stands 1 deg or more behind "
         "standing (a stance on the level), going back no faster than 120 deg/s (a stance thigh turns with the "
-        "body's forward speed: 19-106 deg/s at a first stair swing's peak, 165-250 in fast level walking); "
+        "body's forward speed: 19-90 deg/s at a first stair swing's peak, 110 at most in harder synthetic stairs, "
+        "165-250 in fast level walking); "
         "5000 = off",
     ),
     "stair_hysteresis_deg": ParamSpec(

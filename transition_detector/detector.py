@@ -126,6 +126,12 @@ _PRELOAD_STANCE_S = 2.5
 _SA_FAST_BAND_DEG = 8.0
 _SA_STANCE_BACK_DPS = 120.0
 _SA_LEVEL_STANCE_DEG = -1.0
+#: a held W->SD whose trailing thigh stood under the contra_hs gate, its insole dead: that thigh flexes no faster than
+#: this (50 ms velocity) at the heel strike.  On the upper step it flexes as the knee bends, 19-41 deg/s at the 12
+#: such first descent steps of helper-30's stairs with an insole fault; a level heel strike read 100-150 ms late
+#: finds it already swinging, 130-200 deg/s at 11 of the 15 false ones of helper-34's probe (/work/scratch/s32/
+#: flexdead.py); times the adaptation scale, as _DEAD_SWING_DPS
+_FLEXED_DEAD_DPS = 80.0
 _SD_EXIT_CONTRA_DEG = 0.0  # in descent, a trailing thigh at or behind standing is off the stairs: the paper's exit judges
 # a dead insole's toe-off, from its thigh: flexed this far above its angle at the other foot's heel strike (the
 # trailing leg leaving the upper step: 2.6-27 deg within 0.6 s; the stance leg after a stopping step: 0.0-0.1)
@@ -1615,7 +1621,8 @@ class Detector:
                     # the trailing thigh in front of standing but under the gate: a step down whose trailing knee
                     # bends little (helper-30's stairs: 1.2-3.5 deg at 10 of 40 first descent steps; the synthetic
                     # population's 6.9 or more taught the gate), or a stopping step.  The trailing foot's toe-off
-                    # tells them: a foot leaving a stair leaves with its thigh flexed over it (_flexed_toe_off)
+                    # tells them: a foot leaving a stair leaves with its thigh flexed over it (_flexed_toe_off); a
+                    # dead insole's, its thigh rising unless already swinging at the heel strike (_hold_descent)
                     if self._hold_descent(t_s, leg, (target, leg.name, feature, x, nearest_end(ends, x),
                                                      reasons[leg.name]), flexed=True):
                         return None
@@ -1649,10 +1656,13 @@ class Detector:
     def _hold_descent(self, t_s: float, leg: _Leg, args: tuple, flexed: bool = False) -> bool:
         """Whether a W->SD met at ``leg``'s heel strike does not fire now: it waits for the other foot's
         toe-off (``_confirm_descent``), read from the other thigh when that insole is dead.  ``args``: those
-        of :meth:`_fire`.  ``flexed``: met with the trailing thigh under the ``contra_hs`` gate, so only a live
-        insole's toe-off with the thigh flexed over the step (:meth:`_flexed_toe_off`) confirms it."""
+        of :meth:`_fire`.  ``flexed``: met with the trailing thigh under the ``contra_hs`` gate, so a live
+        insole's toe-off confirms it only with the thigh flexed over the step (:meth:`_flexed_toe_off`), a dead
+        one's as any other (its thigh rising: after a stopping step the stance thigh stands still) if that thigh
+        was not already swinging at the heel strike (``_FLEXED_DEAD_DPS``)."""
         other = self._right if leg is self._left else self._left
-        if other.contact and not other.dead or other.dead and not flexed:
+        swinging = other.vs > _FLEXED_DEAD_DPS * self._scale  # (a dead trailing thigh already swinging: no step)
+        if other.contact and not other.dead or other.dead and not (flexed and swinging):
             self._pend = (t_s + self._confirm, other, other.tf, args, flexed)
             self._pend_top = other.tf
             return True
@@ -1687,8 +1697,8 @@ class Detector:
                 return None
             how = f"{other.name} toe-off" + (f" (its thigh {other.theta_to - other.ref:.0f} deg flexed: leaving a "
                                              f"step)" if flexed else "")
-        elif flexed:
-            return None
+        elif flexed and not other.dead:
+            return None  # (a dead insole's toe-off is its thigh rising, below: a stopping step's stance thigh does not)
         elif other.dead or t_s - other.t_anchor >= _STILL_LOAD_S and other.stance_moved:
             if self._pend_top - theta0 < _DEAD_TO_RISE_DEG * self._scale:
                 return None

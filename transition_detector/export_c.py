@@ -627,6 +627,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SA_FAST_BAND_DEG 8.0 /* detector._SA_FAST_BAND_DEG */
 #define TD_SA_STANCE_BACK_DPS 120.0 /* detector._SA_STANCE_BACK_DPS */
 #define TD_SA_LEVEL_STANCE_DEG (-1.0) /* detector._SA_LEVEL_STANCE_DEG */
+#define TD_FLEXED_DEAD_DPS 80.0 /* detector._FLEXED_DEAD_DPS */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
 #define TD_DEAD_TO_RISE_DEG 2.0 /* detector._DEAD_TO_RISE_DEG */
 #define TD_DEAD_LEAD_TO_DEG 10.0 /* detector._DEAD_LEAD_TO_DEG */
@@ -927,10 +928,11 @@ static double td_feature(const td_state *s, const td_leg *g, int f) {
 }
 
 /* Detector._hold_descent: a W->SD met at a heel strike waits for the other foot's toe-off (descent_confirm_s);
-   flexed (met with the trailing thigh under the contra_hs gate): only a live insole's toe-off, its thigh flexed */
+   flexed (met with the trailing thigh under the contra_hs gate): a live insole's toe-off with its thigh flexed, or a
+   dead one's thigh rising, not held if that thigh already flexes faster than TD_FLEXED_DEAD_DPS (x scale) */
 static int td_hold(td_state *s, double t, int leg, int feature, double x, double thr, int flexed) {
     const td_leg *o = leg == TD_LEFT ? &s->right : &s->left;
-    if ((o->contact && !o->dead) || (o->dead && !flexed)) {
+    if ((o->contact && !o->dead) || (o->dead && !(flexed && o->vs > TD_FLEXED_DEAD_DPS * s->scale))) {
         s->pend_until = t + P_CONFIRM;
         s->pend_leg = leg;
         s->pend_feature = feature;
@@ -972,7 +974,7 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
         return 0;
     }
     if (((evo & TD_TO) && !o->dead) ||
-        (!s->pend_flexed && (o->dead || (t - o->t_anchor >= TD_STILL_LOAD_S && o->stance_moved)) &&
+        ((o->dead || (!s->pend_flexed && t - o->t_anchor >= TD_STILL_LOAD_S && o->stance_moved)) &&
          s->pend_top - s->pend_theta0 >= TD_DEAD_TO_RISE_DEG * s->scale)) {
         s->pend_leg = -1;
         return td_fire(s, t, TD_STAIR_DESCENT, leg, s->pend_feature, s->pend_x, s->pend_thr, out);
@@ -982,10 +984,11 @@ static int td_confirm_descent(td_state *s, double t, int evl, int evr, td_transi
 
 /* Detector._decide: W->SA at an MHF only while the other foot is down (or its insole dead) and its thigh (the slow
    velocity) moves forward no faster than P_SA_OTHER (a stair swing peaks while the other leg lifts the body, its
-   thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging), within
-   TD_SA_FAST_BAND_DEG of the cut, on a level stance (TD_SA_LEVEL_STANCE_DEG), going back no faster than
-   TD_SA_STANCE_BACK_DPS (a fast level swing's stance thigh turns with the body's forward speed), and never with the
-   other thigh past the sit boundary (seated) */
+   thigh extending; a level step's peak read at its landing finds the other foot off or its thigh swinging), never
+   with the other thigh past the sit boundary (seated), and refused when all three hold: the peak within
+   TD_SA_FAST_BAND_DEG of the cut, that thigh TD_SA_LEVEL_STANCE_DEG or more behind standing (a level stance) and
+   going back faster than TD_SA_STANCE_BACK_DPS (a fast level swing's stance thigh turns with the body's forward
+   speed) */
 static int td_other_supports(const td_state *s, const td_leg *g, double x, double cut) {
     const td_leg *o = g == &s->left ? &s->right : &s->left;
     return !(o->tf > o->b) && /* (and not seated: Detector._decide) */
