@@ -537,7 +537,10 @@ def test_a_sit_down_is_read_at_its_onset_above_the_learnt_standing_angles():
     cut = replace(rec, t_s=rec.t_s[late], thigh_left_deg=rec.thigh_left_deg[late],
                   thigh_right_deg=rec.thigh_right_deg[late], load_left_n=rec.load_left_n[late],
                   load_right_n=rec.load_right_n[late], mode=rec.mode[late])
-    assert replay(cut, Detector.from_yaml()).transitions[0].t_s == boundary[0].t_s
+    cut_boundary = replay(cut, Detector.from_yaml(sit_onset_deg=0.0)).transitions[0].t_s
+    assert replay(cut, Detector.from_yaml()).transitions[0].t_s == cut_boundary > onset[0].t_s + 0.1
+    # (the boundary there is 35 deg; with the standing angles learnt it stands 30 deg above them: 5 ms apart here)
+    assert abs(cut_boundary - boundary[0].t_s) < 0.01
 
 
 def test_a_fast_swing_with_both_insoles_loaded_is_not_a_sit_down():
