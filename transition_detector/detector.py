@@ -824,10 +824,7 @@ class Detector:
         self._ref_new = False
         self._scale = scale
         self._strides = [scale * self._adapt_rom] * self._adapt_n
-        span = self._boundary - self._ref0
-        for lg in (self._left, self._right):
-            lg._b = lg.ref + span * scale
-            lg._h = self._sit_h * scale
+        self._place_sit_boundary()
 
     def save_wearer(self, path: str | PathLike) -> None:
         """Write :meth:`wearer` as a per-wearer YAML (atomically)."""
@@ -1408,11 +1405,16 @@ class Detector:
             k = dt / (self._ref_tau + dt)
             left.ref += k * (left.tf - left.ref)
             right.ref += k * (right.tf - right.ref)
-            # the sit boundary stands as far above the wearer's standing angle as above the default (an encoder
-            # offset shifts both); the adaptation scales that span as before
-            span = (self._boundary - self._ref0) * self._scale
-            left._b = left.ref + span
-            right._b = right.ref + span
+            self._place_sit_boundary()
+
+    def _place_sit_boundary(self) -> None:
+        """Each thigh's sit boundary as far above its standing angle as ``sit_boundary_deg`` above the default (an
+        encoder offset shifts both), that span and the hysteresis times the adaptation scale (a misaligned seated
+        thigh reads lower): after the standing angles, or the scale, changed."""
+        span = self._boundary - self._ref0
+        for lg in (self._left, self._right):
+            lg._b = lg.ref + span * self._scale
+            lg._h = self._sit_h * self._scale
 
     def _quiet_one(self, t_s: float, dt: float, left: _Leg, right: _Leg, still: bool) -> None:
         """One foot reads loaded, the other not, both thighs upright and still for ``standing_hold_s``: the
@@ -1763,11 +1765,7 @@ class Detector:
                 q95 = hist[int(0.95 * (len(hist) - 1))]
                 scale = max(scale, q95 / (cut * (1.0 - self._adapt_margin)))
         self._scale = min(1.0, scale)
-        # the sit boundary shrinks with the range of motion too (a misaligned seated thigh reads lower)
-        span = self._boundary - self._ref0
-        for lg in (self._left, self._right):
-            lg._b = lg.ref + span * self._scale
-            lg._h = self._sit_h * self._scale
+        self._place_sit_boundary()  # (the sit boundary shrinks with the range of motion too)
 
     # -- faults and bad samples -------------------------------------------------------
     def _insole_fault(self, leg: _Leg) -> str:

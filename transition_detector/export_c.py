@@ -1174,10 +1174,20 @@ static int td_gate_cross(const td_state *s, double t, int ev, const td_leg *g, c
     return ev;
 }
 
+/* Detector._place_sit_boundary: each sit boundary as far above its standing angle as P_BOUNDARY above the default,
+   that span and the hysteresis times the adaptation scale */
+static void td_place_boundary(td_state *s) {
+    double span = P_BOUNDARY - P_REF0;
+    s->left.b = s->left.ref + span * s->scale;
+    s->left.h = P_SIT_H * s->scale;
+    s->right.b = s->right.ref + span * s->scale;
+    s->right.h = P_SIT_H * s->scale;
+}
+
 /* _Detector._learn_standing: the standing angles, set at the first quiet standing, then followed */
 static void td_learn_standing(td_state *s, double dt) {
     td_leg *L = &s->left, *R = &s->right;
-    double k, span;
+    double k;
     if (P_LEARN_REF) {
         if (s->ref_new && -TD_STANDING_SPLIT_DEG <= L->tf - R->tf && L->tf - R->tf <= TD_STANDING_SPLIT_DEG) {
             L->ref = L->tf; /* the wearer's first quiet standing: their angles, not the default */
@@ -1187,9 +1197,7 @@ static void td_learn_standing(td_state *s, double dt) {
         k = dt / (P_REF_TAU + dt);
         L->ref += k * (L->tf - L->ref);
         R->ref += k * (R->tf - R->ref);
-        span = (P_BOUNDARY - P_REF0) * s->scale; /* the sit boundary as far above the standing angle */
-        L->b = L->ref + span;
-        R->b = R->ref + span;
+        td_place_boundary(s);
     }
 }
 
@@ -1385,7 +1393,7 @@ static void td_insort(double *a, int *n, double x) {
 
 static void td_adapt(td_state *s, int evl, int evr) {
     td_leg *L = &s->left, *R = &s->right, *g;
-    double rom, scale, r, x, q95, c, span, peak;
+    double rom, scale, r, x, q95, c, peak;
     int i, ev, n;
     if (s->mode != TD_WALK || s->stale)
         return;
@@ -1413,11 +1421,7 @@ static void td_adapt(td_state *s, int evl, int evr) {
     r = r > P_ADAPT_MIN ? r : P_ADAPT_MIN; /* max(adapt_min, r) */
     scale = r < 1.0 ? r : 1.0;             /* min(1.0, r) */
 @CUTS@    s->scale = scale < 1.0 ? scale : 1.0;
-    span = P_BOUNDARY - P_REF0;
-    L->b = L->ref + span * s->scale;
-    L->h = P_SIT_H * s->scale;
-    R->b = R->ref + span * s->scale;
-    R->h = P_SIT_H * s->scale;
+    td_place_boundary(s);
     (void)q95;
     (void)c;
 }
