@@ -327,6 +327,31 @@ def shallow_trailing_knee_descent(seed=3, at_hs_deg=2.0, toe_off_deg=None):
     return replace(rec, **{f"thigh_{trail}_deg": th}), float(t[i_hs]), float(t[i_to])
 
 
+def shallow_trailing_knee_beside_a_zero_insole(seed):
+    """``shallow_trailing_knee_descent(seed)`` with the trailing leg's insole reading zero from 4 s on; returns
+    ``(rec, t_hs, lead, trail)``: the faulted recording, its first descent heel strike, the leg whose heel strike
+    fires the clean W->SD and the other one."""
+    from transition_detector import Detector, Mode, faults
+    from transition_detector.evaluation import replay
+
+    rec, t_hs, _t_to = shallow_trailing_knee_descent(seed)
+    lead = next(tr.leg for tr in replay(rec, Detector.from_yaml()).transitions if tr.target is Mode.STAIR_DESCENT)
+    trail = "right" if lead == "left" else "left"
+    return faults.zero_insole(rec, trail, float(rec.t_s[0]) + 4.0), t_hs, lead, trail
+
+
+def late_contacts_beside_a_zero_insole():
+    """S1000-04 (synthetic seed 1000) with its contacts read 100 ms late and the right insole reading zero from 3 s
+    on (helper-34's late-contact probe, /work/scratch/review34)."""
+    from itertools import islice
+
+    from transition_detector import faults
+    from transition_detector.sources import synthetic_population
+
+    rec = next(islice(synthetic_population(12, seed=1000), 4, None))
+    return faults.zero_insole(faults.shift_contacts(rec, 0.1), "right", 3.0, rec.t_s[-1])
+
+
 def ascent_with_an_insole_zero(seed, leg, noise_deg):
     """A 200 Hz walk up one flight with ``noise_deg`` of encoder noise, ``leg``'s insole reading zero from 4 s on:
     the dead-insole swing-peak tests start from it."""

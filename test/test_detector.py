@@ -1538,12 +1538,9 @@ def test_a_first_descent_step_whose_trailing_knee_bends_little_beside_a_dead_ins
     later (helper-30's ind4_s2_29 with a stuck insole: 1.67 s after the label, a false and a miss).  A dead
     insole's toe-off is its thigh rising 2 deg over its angle at the heel strike, as for any other W->SD (a
     stopping step's stance thigh stands still)."""
-    from conftest import shallow_trailing_knee_descent
+    from conftest import shallow_trailing_knee_beside_a_zero_insole
 
-    rec, t_hs, _t_to = shallow_trailing_knee_descent(seed)
-    lead = _descents(rec)[0].leg
-    trail = "right" if lead == "left" else "left"
-    bad = faults.zero_insole(rec, trail, float(rec.t_s[0]) + 4.0)
+    bad, t_hs, lead, trail = shallow_trailing_knee_beside_a_zero_insole(seed)
     det = Detector.from_yaml()
     for row in bad.rows():
         if det.update(*row) is not None and det.mode is Mode.STAIR_DESCENT:
@@ -1558,13 +1555,11 @@ def test_a_level_heel_strike_read_late_beside_a_dead_swinging_thigh_is_not_held_
     A trailing thigh on the upper step flexes at 19-41 deg/s as the knee bends (helper-30's stairs with an insole
     fault): the shallow-trailing hold beside a dead insole needs it under 80 deg/s (``_FLEXED_DEAD_DPS``); held, that
     thigh's rise confirmed a false W->SD, then SD->W 1 s later."""
-    from itertools import islice
+    from conftest import late_contacts_beside_a_zero_insole
 
     import transition_detector.detector as detector_module
-    from transition_detector.sources import synthetic_population
 
-    rec = next(islice(synthetic_population(12, seed=1000), 4, None))
-    bad = faults.zero_insole(faults.shift_contacts(rec, 0.1), "right", 3.0, rec.t_s[-1])
+    bad = late_contacts_beside_a_zero_insole()
     assert [round(tr.t_s, 2) for tr in _descents(bad) if tr.t_s < 10.0] == [1.82, 8.84]
     monkeypatch.setattr(detector_module, "_FLEXED_DEAD_DPS", math.inf)
     assert [round(tr.t_s, 2) for tr in _descents(bad) if tr.t_s < 10.0] == [1.82, 6.01, 8.84]

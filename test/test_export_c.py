@@ -421,23 +421,17 @@ def test_a_sit_boundary_moved_with_the_standing_angle_is_the_same(lib):
 
 @pytest.mark.parametrize("seed", (4, 10))
 def test_a_shallow_trailing_knee_beside_a_dead_insole_is_the_same(lib, seed):
-    from conftest import shallow_trailing_knee_descent
+    from conftest import shallow_trailing_knee_beside_a_zero_insole
 
-    rec, _t_hs, _t_to = shallow_trailing_knee_descent(seed)
-    det = Detector.from_yaml()
-    lead = next(tr.leg for tr in (det.update(*row) for row in rec.rows()) if tr is not None
-                and tr.target is Mode.STAIR_DESCENT)
-    bad = faults.zero_insole(rec, "right" if lead == "left" else "left", float(rec.t_s[0]) + 4.0)
+    bad, _t_hs, _lead, _trail = shallow_trailing_knee_beside_a_zero_insole(seed)
     trs = _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "shallow trailing knee, dead insole")
     assert int(Mode.STAIR_DESCENT) in [t[2] for t in trs]
 
 
 def test_a_late_heel_strike_beside_a_dead_swinging_thigh_is_the_same(lib):
-    from itertools import islice
+    from conftest import late_contacts_beside_a_zero_insole
 
-    rec = next(islice(sources.synthetic_population(12, seed=1000), 4, None))
-    bad = faults.zero_insole(faults.shift_contacts(rec, 0.1), "right", 3.0, rec.t_s[-1])
-    _assert_same(_rows(bad), Detector.from_yaml(), CDetector(lib), "late contacts, dead swinging thigh")
+    _assert_same(_rows(late_contacts_beside_a_zero_insole()), Detector.from_yaml(), CDetector(lib), "late contacts, dead swinging thigh")
 
 
 def test_a_step_to_wearer_is_left_to_quiet_standing_the_same(lib):
