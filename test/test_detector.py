@@ -1890,13 +1890,39 @@ def test_the_stair_step_waits_for_a_clear_level_heel_strike_after_a_transition()
     """The stair step's ICF-1 window starts where the SA->W exit on ICF-1 ends (the W->SA cut less
     `stair_hysteresis_deg`).  A misaligned wearer without a warm-up (ROM x 0.68, S1000-15) reads stair swings on
     both sides of it: an SA->W mid-flight, and the next stair landing flipped the mode back, three times in 5 s.
-    After a transition the stair step waits for a heel strike whose other thigh trails (a level step)."""
+    After a transition the stair step waits for a heel strike whose other thigh trails (a level step).
+    (Adaptation off: from 10 strides its ICF-1 scale finds that flight at its first swing,
+    `test_a_misaligned_wearers_first_flight_before_20_strides_is_found_at_its_first_swing`.)"""
     from transition_detector.sources import synthetic_population
 
     rec = list(synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
-    out = [tr for tr in replay(rec, Detector.from_yaml()).transitions if tr.t_s < 20.0]
+    out = [tr for tr in replay(rec, Detector.from_yaml(adapt_min_strides=0.0)).transitions if tr.t_s < 20.0]
     assert [(tr.name, tr.feature) for tr in out] == [("walk_to_stair_ascent", "hs_angle"),
                                                       ("stair_ascent_to_walk", "icf1")], out
+
+
+def test_a_misaligned_wearers_first_flight_before_20_strides_is_found_at_its_first_swing():
+    """ICF-1 and ICF-2 are read at the scale learnt so far from half of `adapt_min_strides` (10 strides), every
+    other angle from `adapt_min_strides`.  S1000-15 (range of motion x 0.68, no warm-up) climbs its first flight
+    (7.74-14.22 s) after 10 clear level steps: unscaled, its stair swings (ICF-1 37.8-41.9 deg) peak around the
+    41.5 deg W->SA cut, so the flight was found at a landing (hs_angle, 8.81 s) and left mid-flight (9.79 s)."""
+    from transition_detector.sources import synthetic_population
+
+    rec = list(synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
+    det = Detector.from_yaml()
+    seen = []
+
+    def sink(t_s, leg, kind, value, feats):
+        seen.append((t_s, det.adaptation_scale, det.icf_scale))
+
+    det.set_event_sink(sink)
+    out = [tr for tr in replay(rec, det).transitions if tr.t_s < 20.0]
+    assert [(tr.name, tr.feature) for tr in out] == [("walk_to_stair_ascent", "icf1"),
+                                                      ("stair_ascent_to_walk", "contra_hs")], out
+    assert 7.74 < out[0].t_s < 7.74 + 0.5 and 14.22 < out[1].t_s < 14.22 + 0.6
+    at = [x for x in seen if x[0] <= out[0].t_s][-1]
+    assert at[1] == 1.0 and 0.5 <= at[2] < 0.8  # early: ICF-1 scaled, every other angle not yet
+    assert det.adaptation_scale == pytest.approx(det.icf_scale)  # (the full scale from 20 strides on)
 
 
 def test_a_swing_crossing_the_sit_boundary_beside_a_dead_insole_is_no_sit_down():

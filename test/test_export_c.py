@@ -508,10 +508,30 @@ def test_a_low_stair_swing_caught_at_its_landing_is_the_same(lib):
     assert trs[0][4] == FEATURE_IDS["hs_angle"]  # the stair step at the heel strike found the ascent
 
 
-def test_a_stair_step_after_an_exit_mid_flight_is_the_same(lib):
+def _with_detector(tmp_path, **detector):
+    """(config, compiled library) of the shipped thresholds with these ``detector:`` parameters."""
+    import yaml
+
+    data = yaml.safe_load((Path(load_config(None).source)).read_text())
+    data["detector"].update(detector)
+    path = tmp_path / "with.yaml"
+    path.write_text(yaml.safe_dump(data))
+    c_path, _ = export_c(path, tmp_path / "with_c")
+    return load_config(path), load_library(compile_shared(c_path))
+
+
+def test_a_stair_step_after_an_exit_mid_flight_is_the_same(tmp_path):
+    rec = list(sources.synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
+    cfg, alt = _with_detector(tmp_path, adapt_min_strides=0.0)
+    trs = _assert_same(_rows(rec), Detector(cfg), CDetector(alt), "misaligned, no warm-up, no adaptation")
+    assert FEATURE_IDS["hs_angle"] in {t[4] for t in trs}
+
+
+def test_a_misaligned_wearers_first_flight_read_at_the_early_icf_scale_is_the_same(lib):
     rec = list(sources.synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
     trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "misaligned, no warm-up")
-    assert FEATURE_IDS["hs_angle"] in {t[4] for t in trs}
+    first = [t for t in trs if t[2] == int(Mode.STAIR_ASCENT)][0]
+    assert first[4] == FEATURE_IDS["icf1"]  # (hs_angle, a landing later, with the scale at 20 strides only)
 
 
 def test_upright_stops_with_trembling_thighs_are_the_same(lib):

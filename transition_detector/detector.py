@@ -215,6 +215,21 @@ _STANDING_SPLIT_DEG = 10.0  # standing, the thighs are within this of each other
 _KIND_NAME = {_MHF: "MHF", _HS: "HS", _CROSS: "sit crossing"}
 _SCALED = ("icf1", "icf2")  # features the per-wearer adaptation scales
 _ADAPT_KEEP = 256
+# the walking-side guard (the wearer's own level steps kept clear of each cut) reads a 95th percentile of at least
+# this many steps
+_ADAPT_Q95_MIN = 10
+# from this fraction of adapt_min_strides (and that guard's sample) ICF-1 and ICF-2 alone are read at the scale
+# learnt so far; every other angle waits for adapt_min_strides.  A misaligned wearer's first flight came before the
+# 20 strides (seed 1000 / 5000, no warm-up: W->SA 87.5 / 77.5 %), and scaling everything at 10 made a slow walker's
+# mid-flight trailing thigh (-9.5 deg, scale 0.80) a level step: SA->W on helper-30's ind4_s1_09
+_ADAPT_EARLY_FRAC = 0.5
+
+
+def adapt_early_strides(adapt_min_strides: int) -> int:
+    """Strides from which ICF-1 and ICF-2 are read at the scale learnt so far: ``_ADAPT_EARLY_FRAC`` of
+    ``adapt_min_strides``, ``_ADAPT_Q95_MIN`` at least, ``adapt_min_strides`` at most."""
+    early = max(_ADAPT_Q95_MIN, math.ceil(_ADAPT_EARLY_FRAC * adapt_min_strides))
+    return min(early, adapt_min_strides)
 _SPIKE_PERSIST_S = 0.05
 # a sample this many times the usual interval after the last is a dropout: one missing sample doubles it (at 3x, a
 # 10 ms gap at 100-200 Hz went unnamed: helper probe; jittered clocks, +-30 %, stay under 1.3x)
@@ -620,6 +635,7 @@ class Detector:
         self._adapt_rom = ev.adapt_nominal_rom_deg
         self._adapt_min = ev.adapt_min_scale
         self._adapt_margin = ev.adapt_margin
+        self._adapt_early = adapt_early_strides(self._adapt_n)
         self._left = _Leg("left", ev)
         self._right = _Leg("right", ev)
 
@@ -740,6 +756,7 @@ class Detector:
         self._fault_t = dict.fromkeys(FAULTS, -_INF)  # last time each transient fault was seen
         self._strides: list[float] = []
         self._scale = 1.0
+        self._icf_scale = 1.0  # ICF-1 / ICF-2's (the scale, or before adapt_min_strides the early one)
         self._walk_hi = {f: [] for f in _SCALED}
         self.mode_reason = "initial mode (not yet decided)"
         self.samples = 0
@@ -796,9 +813,16 @@ class Detector:
 
     @property
     def adaptation_scale(self) -> float:
-        """The wearer's ICF-1/ICF-2 scale (1.0 = the shipped cuts; below 1 the
-        cuts shrink for a smaller range of motion, e.g. misalignment)."""
+        """The wearer's scale (1.0 = the shipped cuts; below 1 the cuts shrink for a
+        smaller range of motion, e.g. misalignment), learnt from ``adapt_min_strides``
+        level strides; every angle the rules compare is divided by it."""
         return self._scale
+
+    @property
+    def icf_scale(self) -> float:
+        """The scale ICF-1 and ICF-2 are read with: :attr:`adaptation_scale`, or
+        from half of ``adapt_min_strides`` (10 at least) the one learnt so far."""
+        return self._icf_scale
 
     def wearer(self) -> dict:
         """What was learnt about this wearer (save it as a per-wearer YAML)."""
@@ -822,7 +846,7 @@ class Detector:
             raise ConfigError(f"wearer.adaptation_scale: {scale} outside [{self._adapt_min}, 1.0]")
         self._left.ref, self._right.ref = sl, sr
         self._ref_new = False
-        self._scale = scale
+        self._scale = self._icf_scale = scale
         self._strides = [scale * self._adapt_rom] * self._adapt_n
         self._place_sit_boundary()
 
@@ -1130,7 +1154,7 @@ class Detector:
         if not self._flexed_toe_off(leg):
             return None
         to = (leg.theta_to - leg.ref) / self._scale
-        x = (other.theta_mhf - other.tf) / self._scale
+        x = (other.theta_mhf - other.tf) / self._icf_scale
         _bit, feature, decide, _target, _cfg, _gates, ends, _reasons = self._sd_rule
         if not decide(x):
             return None
@@ -1713,9 +1737,9 @@ class Detector:
 
     def _feature(self, leg: _Leg, feature: str) -> float:
         if feature == "icf1":
-            return (leg.theta_mhf - leg.ref) / self._scale
+            return (leg.theta_mhf - leg.ref) / self._icf_scale
         if feature == "icf2":
-            return (leg.theta_mhf - leg.theta_hs) / self._scale
+            return (leg.theta_mhf - leg.theta_hs) / self._icf_scale
         if feature == "contra_hs":
             return leg.contra_hs / self._scale
         if feature == "hs_angle":
@@ -1734,7 +1758,9 @@ class Detector:
         """Level-walking strides teach the wearer's range of motion; the ICF-1/ICF-2
         cuts scale with it (never above the shipped cuts, never below
         ``adapt_min_scale``) while the wearer's own level steps stay clear of
-        the walking-side cuts by ``adapt_margin``."""
+        the walking-side cuts by ``adapt_margin``.  From ``adapt_min_strides``
+        every angle is read at that scale; from half of it (``_ADAPT_EARLY_FRAC``,
+        ``_ADAPT_Q95_MIN`` steps at least) ICF-1 and ICF-2 alone (:attr:`icf_scale`)."""
         if self._mode is not Mode.WALK or self._stale:
             return
         for leg, ev in ((self._left, evl), (self._right, evr)):
@@ -1754,17 +1780,21 @@ class Detector:
                     if len(hist) > 2 * _ADAPT_KEEP:
                         del hist[::2]
         n = len(self._strides)
-        if n < self._adapt_n:
+        early = n < self._adapt_n
+        if early and (n < self._adapt_early or any(len(h) < _ADAPT_Q95_MIN for h in self._walk_hi.values())):
             return
         rom = self._strides[n // 2]
         scale = min(1.0, max(self._adapt_min, rom / self._adapt_rom))
         # the wearer's own level steps (95th percentile) stay below each walking cut by the margin
         for f, cut in self._walk_cuts.items():
             hist = self._walk_hi[f]
-            if len(hist) >= 10:
+            if len(hist) >= _ADAPT_Q95_MIN:
                 q95 = hist[int(0.95 * (len(hist) - 1))]
                 scale = max(scale, q95 / (cut * (1.0 - self._adapt_margin)))
-        self._scale = min(1.0, scale)
+        if early:  # (ICF-1 / ICF-2 only, each under the guard above)
+            self._icf_scale = min(1.0, scale)
+            return
+        self._scale = self._icf_scale = min(1.0, scale)
         self._place_sit_boundary()  # (the sit boundary shrinks with the range of motion too)
 
     # -- faults and bad samples -------------------------------------------------------

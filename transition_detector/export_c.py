@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Sequence
 
 from .config import ClassifierConfig, DetectorConfig, load_config
+from .detector import adapt_early_strides
 from .modes import TRANSITIONS, EventKind, Mode
 
 __all__ = ["export_c", "generate", "compile_shared", "load_library", "CDetector", "bench", "main",
@@ -162,7 +163,8 @@ def _params(ev) -> str:
     iconsts = [("LEARN_REF", int(learn_ref)), ("ENDS_STAIRS", int(bool(ev.standing_ends_stairs))),
                ("ONE_STEP", int(bool(ev.one_step_rule))), ("ICF2_EXIT", int(bool(ev.descent_icf2_exit))),
                ("POSTURE", int(bool(ev.posture_mode))),
-               ("ADAPT_N", int(ev.adapt_min_strides))]
+               ("ADAPT_N", int(ev.adapt_min_strides)),
+               ("ADAPT_EARLY", adapt_early_strides(int(ev.adapt_min_strides)))]  # (Detector._adapt_early)
     params = "".join(f"static const double P_{k} = {_d(v)};\n" for k, v in consts)
     params += "".join(f"#define P_{k} {v}\n" for k, v in iconsts)
 
@@ -233,7 +235,7 @@ def generate(config: DetectorConfig, name: str = "td_detector") -> tuple[str, st
     decide = _decide_cases(rules)
     # -- the adaptation's walking-side cuts -------------------------------------------------
     cuts = "".join(
-        f"    if (s->n_hist[{_SCALED.index(f)}] >= 10) {{  /* {f} */\n"
+        f"    if (s->n_hist[{_SCALED.index(f)}] >= TD_ADAPT_Q95_MIN) {{  /* {f} */\n"
         f"        q95 = s->hist[{_SCALED.index(f)}][(int)(0.95 * (double)(s->n_hist[{_SCALED.index(f)}] - 1))];\n"
         f"        c = q95 / ({_d(cut)} * (1.0 - P_ADAPT_MARGIN));\n"
         f"        scale = c > scale ? c : scale;\n    }}\n" for f, cut in walk_cuts.items())
@@ -519,6 +521,7 @@ typedef struct {
     int mode, initial_mode, stale, started, jump_n, ref_new; /* ref_new: no quiet standing seen yet */
     double drift_since, quiet_l, quiet_r; /* a thigh's last drift while still, and where the thighs stood then */
     double t, fresh_from, quiet_since, upright_since, seat_since, t_last, dt_typ, spike_since, spike_t, spike_l, spike_r, jump_t, scale;
+    double icf_scale; /* ICF-1 / ICF-2's: scale, or before P_ADAPT_N strides the early one (Detector._icf_scale) */
     int keep_mode; /* the restart was an angle step: keep the mode after it */
     double stop_t; /* the last stair mode ended by standing upright, and which mode it was */
     int stop_from, step_to; /* step_to: back on those stairs within TD_STEP_TO_S: no more such stops */
@@ -626,6 +629,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_MHF_MIN_RISE_DEG 5.0 /* detector._MHF_MIN_RISE_DEG */
 #define TD_SA_FAST_BAND_DEG 8.0 /* detector._SA_FAST_BAND_DEG */
 #define TD_SA_STANCE_BACK_DPS 120.0 /* detector._SA_STANCE_BACK_DPS */
+#define TD_ADAPT_Q95_MIN 10 /* detector._ADAPT_Q95_MIN */
 #define TD_SA_LEVEL_STANCE_DEG (-1.0) /* detector._SA_LEVEL_STANCE_DEG */
 #define TD_FLEXED_DEAD_DPS 80.0 /* detector._FLEXED_DEAD_DPS */
 #define TD_SD_EXIT_CONTRA_DEG 0.0 /* detector._SD_EXIT_CONTRA_DEG */
@@ -919,8 +923,8 @@ static int td_fire(td_state *s, double t, int target, int leg, int feature, doub
 
 static double td_feature(const td_state *s, const td_leg *g, int f) {
     switch (f) {
-    case TD_F_ICF1: return (g->theta_mhf - g->ref) / s->scale;
-    case TD_F_ICF2: return (g->theta_mhf - g->theta_hs) / s->scale;
+    case TD_F_ICF1: return (g->theta_mhf - g->ref) / s->icf_scale;
+    case TD_F_ICF2: return (g->theta_mhf - g->theta_hs) / s->icf_scale;
     case TD_F_CONTRA_HS: return g->contra_hs / s->scale;
     case TD_F_HS_ANGLE: return (g->theta_hs - g->ref) / s->scale;
     default: return g->v;
@@ -1043,7 +1047,7 @@ static int td_dead_lead_descent(td_state *s, double t, const td_leg *g, const td
         return 0;
     if (!td_flexed_toe_off(s, g))
         return 0;
-    x = (o->theta_mhf - o->tf) / s->scale;
+    x = (o->theta_mhf - o->tf) / s->icf_scale;
     if (!dec_walk_to_stair_descent(x))
         return 0;
     return td_fire(s, t, TD_STAIR_DESCENT, oleg, TD_F_ICF2, x, near_walk_to_stair_descent(x), out);
@@ -1394,7 +1398,7 @@ static void td_insort(double *a, int *n, double x) {
 static void td_adapt(td_state *s, int evl, int evr) {
     td_leg *L = &s->left, *R = &s->right, *g;
     double rom, scale, r, x, q95, c, peak;
-    int i, ev, n;
+    int i, ev, n, early;
     if (s->mode != TD_WALK || s->stale)
         return;
     for (i = 0; i < 2; i++) {
@@ -1414,13 +1418,18 @@ static void td_adapt(td_state *s, int evl, int evr) {
             td_insort(s->hist[1], &s->n_hist[1], x);
     }
     n = s->n_strides;
-    if (n < P_ADAPT_N)
+    early = n < P_ADAPT_N;
+    if (early && (n < P_ADAPT_EARLY || s->n_hist[0] < TD_ADAPT_Q95_MIN || s->n_hist[1] < TD_ADAPT_Q95_MIN))
         return;
     rom = s->strides[n / 2];
     r = rom / P_ADAPT_ROM;
     r = r > P_ADAPT_MIN ? r : P_ADAPT_MIN; /* max(adapt_min, r) */
     scale = r < 1.0 ? r : 1.0;             /* min(1.0, r) */
-@CUTS@    s->scale = scale < 1.0 ? scale : 1.0;
+@CUTS@    if (early) { /* ICF-1 / ICF-2 only */
+        s->icf_scale = scale < 1.0 ? scale : 1.0;
+        return;
+    }
+    s->scale = s->icf_scale = scale < 1.0 ? scale : 1.0;
     td_place_boundary(s);
     (void)q95;
     (void)c;
@@ -1593,7 +1602,7 @@ void td_reset(td_state *s) {
         s->fault_t[i] = -INFINITY;
     s->n_strides = 0;
     s->n_hist[0] = s->n_hist[1] = 0;
-    s->scale = 1.0;
+    s->scale = s->icf_scale = 1.0;
     s->samples = s->gaps = s->transitions = s->decisions = 0;
 }
 
