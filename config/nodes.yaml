@@ -151,7 +151,7 @@ transition_detector:
     fault_thigh_range_deg: 20.0
     # a transient fault (spike, dropout, clock) stays reported this long [s]
     fault_hold_s: 2.0
-    # per-wearer adaptation: level-walking strides needed before the ICF-1/ICF-2 cuts adapt to the wearer's range of motion (0: off) [strides]
+    # per-wearer adaptation: level-walking strides needed before the cuts adapt to the wearer's range of motion; ICF-1/ICF-2 alone from half as many, 10 at least (0: off) [strides]
     adapt_min_strides: 20.0
     # thigh range of motion per level stride of the population the shipped cuts were trained on (median 43 deg; real level walking: 35-43 deg median per Camargo trial, kept clear by adapt_margin) [deg]
     adapt_nominal_rom_deg: 44.0

@@ -1153,16 +1153,16 @@ def test_adaptation_recovers_misaligned_wearers_and_reset_forgets(tmp_path):
     s_on = score(rec, on.transitions, on.mode)
     assert sum(s.detected for s in s_on.per.values()) == 4 and s_on.total_false == 0
     assert sum(s.detected for s in s_off.per.values()) < 4
-    assert 0.5 <= det.adaptation_scale < 0.7
+    assert 0.5 <= det.adaptation_scale < 0.7 and det.icf_scale == det.adaptation_scale
     saved = det.wearer()
     det.reset()
-    assert det.adaptation_scale == 1.0
+    assert det.adaptation_scale == 1.0 and det.icf_scale == 1.0
     det2 = Detector.from_yaml()
     replay(rec, det2)
     det2.save_wearer(tmp_path / "wearer.yaml")
     fresh = Detector.from_yaml()
     fresh.load_wearer_yaml(tmp_path / "wearer.yaml")
-    assert fresh.adaptation_scale == pytest.approx(saved["adaptation_scale"])
+    assert fresh.adaptation_scale == pytest.approx(saved["adaptation_scale"]) == fresh.icf_scale
     assert fresh.standing_angles() == pytest.approx(tuple(saved["standing_deg"]))
     with pytest.raises(ConfigError):
         fresh.load_wearer({"standing_deg": [1, 2], "adaptation_scale": 3.0})
@@ -1901,11 +1901,61 @@ def test_the_stair_step_waits_for_a_clear_level_heel_strike_after_a_transition()
                                                       ("stair_ascent_to_walk", "icf1")], out
 
 
+@pytest.mark.parametrize("n, early", [(0, 0), (5, 5), (9, 9), (10, 10), (11, 10), (19, 10), (20, 10), (21, 11),
+                                      (40, 20)])
+def test_the_early_icf_scale_starts_at_half_of_adapt_min_strides_10_at_least(n, early):
+    from transition_detector.detector import adapt_early_strides
+
+    assert adapt_early_strides(n) == early
+
+
+def test_the_early_icf_scale_waits_for_the_walking_side_guards_sample_and_scales_icf_only():
+    """Strides counted, but a feature's history short (a NaN peak is not kept): no early scale yet; then ICF-1 and
+    ICF-2 are read at it, contra_hs and hs_angle not."""
+    det = Detector.from_yaml()
+    det.set_mode(Mode.WALK)
+    det._stale = False
+    det._strides = [30.0] * 12  # a range of motion of 30 deg: 30 / 44 = 0.68
+    det._walk_hi = {"icf1": [20.0] * 12, "icf2": [5.0] * 9}
+    det._adapt(0, 0)
+    assert det.icf_scale == 1.0
+    det._walk_hi["icf2"].append(5.0)
+    det._adapt(0, 0)
+    assert det.icf_scale == pytest.approx(30.0 / 44.0) and det.adaptation_scale == 1.0
+    leg = det._left
+    leg.theta_mhf, leg.theta_hs, leg.ref, leg.contra_hs = 40.0, 30.0, 5.0, -10.0
+    assert det._feature(leg, "icf1") == pytest.approx(35.0 * 44.0 / 30.0)
+    assert det._feature(leg, "icf2") == pytest.approx(10.0 * 44.0 / 30.0)
+    assert det._feature(leg, "hs_angle") == 25.0 and det._feature(leg, "contra_hs") == -10.0
+
+
+def test_a_wearer_saved_before_20_strides_keeps_its_early_icf_scale(tmp_path):
+    """A wearer file written between 10 and 20 strides: the early ICF scale and the strides learnt so far come
+    back (before, only the scale of 1.0 was saved, and 20 nominal strides were seeded in its place)."""
+    from transition_detector.sources import synthetic_population
+
+    rec = list(synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
+    det = Detector.from_yaml()
+    for row in rec.rows():
+        if row[0] >= 8.0:
+            break
+        det.update(*row)
+    assert det.adaptation_scale == 1.0 and 0.7 < det.icf_scale < 0.8 and det.wearer()["strides"] == 10
+    det.save_wearer(tmp_path / "w.yaml")
+    fresh = Detector.from_yaml()
+    fresh.load_wearer_yaml(tmp_path / "w.yaml")
+    assert fresh.adaptation_scale == 1.0 and fresh.icf_scale == pytest.approx(det.icf_scale, abs=1e-4)
+    assert fresh.wearer()["strides"] == 10
+    with pytest.raises(ConfigError):
+        fresh.load_wearer({"standing_deg": [1, 2], "adaptation_scale": 1.0, "icf_scale": 0.2, "strides": 3})
+
+
 def test_a_misaligned_wearers_first_flight_before_20_strides_is_found_at_its_first_swing():
     """ICF-1 and ICF-2 are read at the scale learnt so far from half of `adapt_min_strides` (10 strides), every
     other angle from `adapt_min_strides`.  S1000-15 (range of motion x 0.68, no warm-up) climbs its first flight
     (7.74-14.22 s) after 10 clear level steps: unscaled, its stair swings (ICF-1 37.8-41.9 deg) peak around the
-    41.5 deg W->SA cut, so the flight was found at a landing (hs_angle, 8.81 s) and left mid-flight (9.79 s)."""
+    41.5 deg W->SA cut, so the flight was found at a landing (hs_angle, 8.81 s) and left mid-flight (9.79 s).
+    (The 10th level step lands at 7.66 s, 80 ms before the flight's label: a regression test on that margin.)"""
     from transition_detector.sources import synthetic_population
 
     rec = list(synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
@@ -1913,7 +1963,7 @@ def test_a_misaligned_wearers_first_flight_before_20_strides_is_found_at_its_fir
     seen = []
 
     def sink(t_s, leg, kind, value, feats):
-        seen.append((t_s, det.adaptation_scale, det.icf_scale))
+        seen.append((t_s, det.adaptation_scale, getattr(det, "icf_scale", None)))
 
     det.set_event_sink(sink)
     out = [tr for tr in replay(rec, det).transitions if tr.t_s < 20.0]

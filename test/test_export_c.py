@@ -64,7 +64,7 @@ def _python(rows, det: Detector):
     FLAGGED.append(det._left.t_flag > -np.inf or det._right.t_flag > -np.inf)
     counters = [det.samples, det.gaps, det.transitions, det.decisions, *det.rejected.values(),
                 *det.fault_counts.values()]
-    learnt = [_bits(x) for x in (*det.standing_angles(), *det.seated_angles(), det.adaptation_scale)]
+    learnt = [_bits(x) for x in (*det.standing_angles(), *det.seated_angles(), det.adaptation_scale, det.icf_scale)]
     return trs, np.array(mode, dtype=np.int8), np.array(stale), counters, learnt
 
 
@@ -87,7 +87,7 @@ def _assert_same(rows, det: Detector, cd: CDetector, what: str) -> list:
     bad = np.flatnonzero(c[2] != p[2])
     assert not len(bad), f"{what}: stale differs at {len(bad)} samples, first {bad[:5]}"
     assert c[3] == p[3], f"{what}: counters (samples, gaps, transitions, decisions, rejects, faults) differ"
-    assert c[4] == p[4], f"{what}: learnt standing/seated angles or adaptation scale differ"
+    assert c[4] == p[4], f"{what}: learnt standing/seated angles or adaptation / ICF scale differ"
     return p[0]
 
 
@@ -528,10 +528,17 @@ def test_a_stair_step_after_an_exit_mid_flight_is_the_same(tmp_path):
 
 
 def test_a_misaligned_wearers_first_flight_read_at_the_early_icf_scale_is_the_same(lib):
-    rec = list(sources.synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[15]
-    trs = _assert_same(_rows(rec), Detector.from_yaml(), CDetector(lib), "misaligned, no warm-up")
+    recs = list(sources.synthetic_population(20, 1000, rom_range=(0.5, 0.8)))
+    trs = _assert_same(_rows(recs[15]), Detector.from_yaml(), CDetector(lib), "misaligned, no warm-up")
     first = [t for t in trs if t[2] == int(Mode.STAIR_ASCENT)][0]
     assert first[4] == FEATURE_IDS["icf1"]  # (hs_angle, a landing later, with the scale at 20 strides only)
+    # S1000-04: a W->SD on ICF-2 at 11.7 s, 14 strides in (its value is ICF-2 over the early scale, 0.84)
+    cut = _rows(recs[4])
+    cut = [r for r in cut if r[0] < 12.0]
+    det = Detector.from_yaml()
+    trs = _assert_same(cut, det, CDetector(lib), "misaligned, W->SD in the early window")
+    assert [t[2] for t in trs][-1:] == [int(Mode.STAIR_DESCENT)] and 0.8 < det.icf_scale < 0.9
+    assert det.adaptation_scale == 1.0
 
 
 def test_upright_stops_with_trembling_thighs_are_the_same(lib):

@@ -232,9 +232,9 @@ PARAMETERS: dict[str, ParamSpec] = {
     ),
     "fault_hold_s": ParamSpec(2.0, 0.0, 60.0, "s", "a transient fault (spike, dropout, clock) stays reported this long"),
     "adapt_min_strides": ParamSpec(
-        20.0, 0.0, 10000.0, "strides",
-        "per-wearer adaptation: level-walking strides needed before the ICF-1/ICF-2 cuts adapt to the wearer's "
-        "range of motion (0: off)",
+        20.0, 0.0, 512.0, "strides",
+        "per-wearer adaptation: level-walking strides needed before the cuts adapt to the wearer's range of motion; "
+        "ICF-1/ICF-2 alone from half as many, 10 at least (0: off)",
     ),
     "adapt_nominal_rom_deg": ParamSpec(
         44.0, 5.0, 120.0, "deg",

@@ -815,7 +815,9 @@ class Detector:
     def adaptation_scale(self) -> float:
         """The wearer's scale (1.0 = the shipped cuts; below 1 the cuts shrink for a
         smaller range of motion, e.g. misalignment), learnt from ``adapt_min_strides``
-        level strides; every angle the rules compare is divided by it."""
+        level strides; the angles the rules compare (ICF-1/ICF-2, ``contra_hs``,
+        ``hs_angle``, toe-off and stance angles, the sit boundary) are divided by it;
+        velocities and the SA->W ``stance_min`` exit are not."""
         return self._scale
 
     @property
@@ -830,6 +832,7 @@ class Detector:
             "standing_deg": [round(self._left.ref, 4), round(self._right.ref, 4)],
             "seated_deg": [None if math.isnan(x) else round(x, 4) for x in (self._left.seat, self._right.seat)],
             "adaptation_scale": round(self._scale, 4),
+            "icf_scale": round(self._icf_scale, 4),
             "strides": len(self._strides),
         }
 
@@ -838,16 +841,25 @@ class Detector:
         try:
             sl, sr = (float(x) for x in data["standing_deg"])
             scale = float(data.get("adaptation_scale", 1.0))
+            icf = float(data.get("icf_scale", scale))
+            strides = int(data.get("strides", self._adapt_n))
         except (KeyError, TypeError, ValueError) as err:
             raise ConfigError(f"wearer: expected standing_deg [left, right] and adaptation_scale: {err}") from None
         if not (-30.0 <= sl <= 30.0 and -30.0 <= sr <= 30.0):
             raise ConfigError(f"wearer.standing_deg: {sl}, {sr} outside [-30, 30] deg")
-        if not (self._adapt_min <= scale <= 1.0):
-            raise ConfigError(f"wearer.adaptation_scale: {scale} outside [{self._adapt_min}, 1.0]")
+        for name, x in (("adaptation_scale", scale), ("icf_scale", icf)):
+            if not (self._adapt_min <= x <= 1.0):
+                raise ConfigError(f"wearer.{name}: {x} outside [{self._adapt_min}, 1.0]")
+        if strides < 0:
+            raise ConfigError(f"wearer.strides: {strides} < 0")
         self._left.ref, self._right.ref = sl, sr
         self._ref_new = False
-        self._scale = self._icf_scale = scale
-        self._strides = [scale * self._adapt_rom] * self._adapt_n
+        if strides >= self._adapt_n:  # learnt: every angle at that scale from the first step
+            self._scale = self._icf_scale = scale
+            self._strides = [scale * self._adapt_rom] * self._adapt_n
+        else:  # saved before adapt_min_strides: the early ICF scale, and learning goes on from those strides
+            self._scale, self._icf_scale = scale, icf
+            self._strides = [icf * self._adapt_rom] * strides
         self._place_sit_boundary()
 
     def save_wearer(self, path: str | PathLike) -> None:
@@ -1791,7 +1803,7 @@ class Detector:
             if len(hist) >= _ADAPT_Q95_MIN:
                 q95 = hist[int(0.95 * (len(hist) - 1))]
                 scale = max(scale, q95 / (cut * (1.0 - self._adapt_margin)))
-        if early:  # (ICF-1 / ICF-2 only, each under the guard above)
+        if early:  # (ICF-1 / ICF-2 only; the guard above holds the wearer's level swings clear of ICF-1's cut)
             self._icf_scale = min(1.0, scale)
             return
         self._scale = self._icf_scale = min(1.0, scale)

@@ -354,8 +354,8 @@ class CDetector:
         return list(out)
 
     def learnt(self) -> list[float]:
-        """standing left/right, seated left/right, adaptation scale."""
-        out = (self._C.c_double * 5)()
+        """standing left/right, seated left/right, adaptation scale, ICF-1/ICF-2 scale."""
+        out = (self._C.c_double * 6)()
         self.lib.td_learnt(self.state, out)
         return list(out)
 
@@ -564,8 +564,8 @@ void td_set_mode(td_state *s, int mode);
 size_t td_state_size(void);
 /* samples, gaps, transitions, decisions, rejected[7], fault_counts[6] */
 void td_counters(const td_state *s, long long out[17]);
-/* standing left/right, seated left/right (NaN until seated still), adaptation scale */
-void td_learnt(const td_state *s, double out[5]);
+/* standing left/right, seated left/right (NaN until seated still), adaptation scale, ICF-1/ICF-2 scale */
+void td_learnt(const td_state *s, double out[6]);
 /* Feed n samples; mode_out/stale_out (n each) and tr_index/tr_out (max_tr each) may be NULL.
  * Returns the number of transitions (only the first max_tr are stored). */
 long long td_run(td_state *s, long long n, const double *t, const double *thl, const double *thr,
@@ -1913,12 +1913,13 @@ void td_counters(const td_state *s, long long out[17]) {
         out[4 + TD_N_REJECT + i] = s->fault_counts[i];
 }
 
-void td_learnt(const td_state *s, double out[5]) {
+void td_learnt(const td_state *s, double out[6]) {
     out[0] = s->left.ref;
     out[1] = s->right.ref;
     out[2] = s->left.seat;
     out[3] = s->right.seat;
     out[4] = s->scale;
+    out[5] = s->icf_scale;
 }
 
 long long td_run(td_state *s, long long n, const double *t, const double *thl, const double *thr,
