@@ -1929,6 +1929,20 @@ def test_the_early_icf_scale_waits_for_the_walking_side_guards_sample_and_scales
     assert det._feature(leg, "hs_angle") == 25.0 and det._feature(leg, "contra_hs") == -10.0
 
 
+def test_a_dead_lead_descent_in_the_early_window_reads_icf2_at_the_early_scale():
+    """S1000-04 (misaligned) with its leading insole reading zero: W->SD at the live foot's toe-off, 12 strides in,
+    from the dead leg's drop below its swing peak, read at the ICF scale (0.84) as the heel strike's ICF-2 would
+    be: 22.2 deg (18.7 at the full scale of 1.0)."""
+    from transition_detector.sources import synthetic_population
+
+    rec = faults.zero_insole(list(synthetic_population(20, 1000, rom_range=(0.5, 0.8)))[4], "right", 10.0, 20.0)
+    det = Detector.from_yaml()
+    out = [tr for tr in replay(rec, det).transitions if tr.t_s < 14.0]
+    sd = [tr for tr in out if tr.name == "walk_to_stair_descent"]
+    assert len(sd) == 1 and 11.14 < sd[0].t_s < 11.14 + 1.0, out
+    assert sd[0].value > 21.0, sd[0]
+
+
 def test_a_wearer_saved_before_20_strides_keeps_its_early_icf_scale(tmp_path):
     """A wearer file written between 10 and 20 strides: the early ICF scale and the strides learnt so far come
     back (before, only the scale of 1.0 was saved, and 20 nominal strides were seeded in its place)."""

@@ -539,6 +539,11 @@ def test_a_misaligned_wearers_first_flight_read_at_the_early_icf_scale_is_the_sa
     trs = _assert_same(cut, det, CDetector(lib), "misaligned, W->SD in the early window")
     assert [t[2] for t in trs][-1:] == [int(Mode.STAIR_DESCENT)] and 0.8 < det.icf_scale < 0.9
     assert det.adaptation_scale == 1.0
+    # ... and with its leading (right) insole reading zero from 10 s: the dead-lead descent at the left toe-off
+    bad = [r for r in _rows(faults.zero_insole(recs[4], "right", 10.0, 20.0)) if r[0] < 12.0]
+    det = Detector.from_yaml()
+    trs = _assert_same(bad, det, CDetector(lib), "misaligned, dead-lead W->SD in the early window")
+    assert [t[2] for t in trs][-1:] == [int(Mode.STAIR_DESCENT)] and "right insole dead" in det.mode_reason
 
 
 def test_upright_stops_with_trembling_thighs_are_the_same(lib):
