@@ -115,6 +115,7 @@ def test_integers_for_float_parameters_take_effect_in_a_real_node():
     assert (flag.type, flag.bool_value) == (ParameterType.PARAMETER_BOOL, True)
     steps = sorted(b - a for a, b in zip(stamps, stamps[1:]))  # 10 ms at 100 Hz (5 ms at the default 200 Hz)
     # (the course is about 100 samples; a probe that matched the bridge late misses its first few: 90 heard in one
-    # full-suite run, so the count asks only for enough steps to read the rate from)
-    assert len(stamps) > 50 and abs(steps[len(steps) // 2] - 10_000_000) <= 1_000, (len(stamps), steps[:5])
+    # full-suite run, 27 in a fresh-clone run on a machine loaded by two other jobs, so the count asks only for
+    # enough steps to read the rate from)
+    assert len(stamps) > 10 and abs(steps[len(steps) // 2] - 10_000_000) <= 1_000, (len(stamps), steps[:5])
     assert abs(steps[0] - 10_000_000) <= 1_000, steps[:5]  # a sample lost in delivery makes a longer step
