@@ -223,13 +223,6 @@ _ADAPT_Q95_MIN = 10
 # 20 strides (seed 1000 / 5000, no warm-up: W->SA 87.5 / 77.5 %), and scaling everything at 10 made a slow walker's
 # mid-flight trailing thigh (-9.5 deg, scale 0.80) a level step: SA->W on helper-30's ind4_s1_09
 _ADAPT_EARLY_FRAC = 0.5
-
-
-def adapt_early_strides(adapt_min_strides: int) -> int:
-    """Strides from which ICF-1 and ICF-2 are read at the scale learnt so far: ``_ADAPT_EARLY_FRAC`` of
-    ``adapt_min_strides``, ``_ADAPT_Q95_MIN`` at least, ``adapt_min_strides`` at most."""
-    early = max(_ADAPT_Q95_MIN, math.ceil(_ADAPT_EARLY_FRAC * adapt_min_strides))
-    return min(early, adapt_min_strides)
 _SPIKE_PERSIST_S = 0.05
 # a sample this many times the usual interval after the last is a dropout: one missing sample doubles it (at 3x, a
 # 10 ms gap at 100-200 Hz went unnamed: helper probe; jittered clocks, +-30 %, stay under 1.3x)
@@ -1926,6 +1919,13 @@ class Detector:
             self.rejected["not_finite"] += 1
         else:
             self.rejected["angle_range"] += 1
+
+
+def adapt_early_strides(adapt_min_strides: int) -> int:
+    """Strides from which ICF-1 and ICF-2 are read at the scale learnt so far: ``_ADAPT_EARLY_FRAC`` of
+    ``adapt_min_strides``, ``_ADAPT_Q95_MIN`` at least, ``adapt_min_strides`` at most."""
+    early = max(_ADAPT_Q95_MIN, math.ceil(_ADAPT_EARLY_FRAC * adapt_min_strides))
+    return min(early, adapt_min_strides)
 
 
 def _at_most(hi: float):
