@@ -1308,6 +1308,33 @@ def test_an_insole_stuck_in_the_last_stair_stance_lets_the_descent_end_at_the_ot
     assert len(ends) == 1 and ends[0].feature == "to_angle" and 34.4 < ends[0].t_s < 34.6, ends
 
 
+def test_an_insole_dying_just_after_the_other_toe_off_is_named_as_that_foot_lands_and_the_descent_found():
+    """S5000-05, its left insole reading zero from 34.8705 s, 5 ms after the right toe-off that starts the first
+    descent step (label 34.83 s): both feet read airborne together, which the hop's exception lets pass at the right
+    heel strike (35.25 s).  The left foot still reads airborne 0.1 s after that landing: no hop, that insole is dead.
+    Before, it was named a stride later and W->SD came 1.66 s after the label (outside the scoring window: one false
+    transition); now at the right toe-off (35.885 s) from the dead thigh's drop below its swing peak."""
+    import itertools
+
+    from transition_detector import faults
+    from transition_detector.sources import synthetic_population
+
+    rec = next(itertools.islice(synthetic_population(40, seed=5000), 5, None))
+    bad = faults.zero_insole(rec, "left", 34.8705, float(rec.t_s[-1]))
+    det = Detector.from_yaml()
+    named = []
+    for row in bad.rows():
+        tr = det.update(*row)
+        if row[0] < 37.0 and not named and det.active_faults:
+            named.append((row[0], sorted(det.active_faults)))
+        if tr is not None and tr.name == "walk_to_stair_descent" and 34.0 < tr.t_s < 38.0:
+            break
+    assert named and 35.3 < named[0][0] < 35.4 and named[0][1] == ["insole_left_zero"], named
+    assert tr.leg == "left" and tr.feature == "icf2" and 35.8 < tr.t_s < 36.0, tr
+    out = replay(bad, Detector.from_yaml())
+    assert score(bad, out.transitions, out.mode).total_false == 0
+
+
 def test_with_an_insole_dead_the_descent_ends_at_a_level_icf2_inside_the_hysteresis_band():
     """S1000-03, its right insole dead since 37.1 s: the first level heel strike after the descent (44.57 s, the
     label at 44.06) has ICF-2 8.2 deg, under the SD->W cut (10.8) but inside the band below the W->SD cut that

@@ -546,6 +546,17 @@ def test_a_misaligned_wearers_first_flight_read_at_the_early_icf_scale_is_the_sa
     assert [t[2] for t in trs][-1:] == [int(Mode.STAIR_DESCENT)] and "right insole dead" in det.mode_reason
 
 
+def test_an_insole_dying_just_after_the_other_toe_off_is_named_the_same(lib):
+    # S5000-05, its left insole zero 5 ms after the right toe-off of the first descent step: named 0.1 s after the
+    # right heel strike (the feet left together but did not land together), W->SD at the right toe-off
+    rec = list(sources.synthetic_population(6, 5000))[5]
+    rows = [r for r in _rows(faults.zero_insole(rec, "left", 34.8705, float(rec.t_s[-1]))) if r[0] < 36.5]
+    det = Detector.from_yaml()
+    trs = _assert_same(rows, det, CDetector(lib), "zero insole just after the other toe-off")
+    assert trs[-1][2] == int(Mode.STAIR_DESCENT) and 35.8 < rows[trs[-1][0]][0] < 36.0, trs[-1]
+    assert "left insole dead" in det.mode_reason
+
+
 def test_upright_stops_with_trembling_thighs_are_the_same(lib):
     from conftest import step_to_descent_rows
 

@@ -1038,6 +1038,8 @@ class Detector:
                 right.revive(t_s, lr)
         elif self._insole_fault(right) != "":
             right.die()
+        if self._mode is not Mode.SIT and not (left.contact and right.contact):
+            self._left_behind(t_s, left, right) or self._left_behind(t_s, right, left)
         lc = left.contact or left.dead  # a dead insole is read as "may be loaded" (gates use the other foot)
         rc = right.contact or right.dead
         q = self._quiet_v
@@ -1225,6 +1227,21 @@ class Detector:
                 other.sw_lift = 0.0
                 other.sw_t0 = t_s
         return named
+
+    def _left_behind(self, t_s: float, leg: _Leg, other: _Leg) -> bool:
+        """The hop's exception of :meth:`_airborne_other` (both feet leaving within ``_FLIGHT_LEAD_S``) ends when
+        they do not land together: this foot's heel strike after a gait stride has stood ``_FLIGHT_LEAD_S`` while the
+        other, which left at the latest ``_FLIGHT_LEAD_S`` after this foot, still reads airborne.  No gait leaves a
+        foot in the air through the other's whole swing and into its stance, so that insole is dead: an insole that
+        died just after the other foot's toe-off, in the stance of a first descent step (S5000-05: it died 5 ms
+        after; the heel strike read it airborne, and W->SD waited a stride, 1.66 s after the descent began)."""
+        if not leg.contact or other.contact or other.dead or leg.dead or t_s - leg.t_change < _FLIGHT_LEAD_S \
+                or other.t_change > leg.t_swing + _FLIGHT_LEAD_S or leg.t_change - leg.t_swing < leg._min_swing \
+                or not leg.rom >= _GAIT_STRIDE_DEG * self._scale:
+            return False
+        other.t_flag = t_s
+        other.die()
+        return True
 
     def _level_toe_off(self, t_s: float, leg: _Leg) -> Transition | None:
         """In a descent, a foot leaves a stair with its thigh flexed (the body is lowered over it); a foot

@@ -1131,6 +1131,19 @@ static int td_airborne_other(const td_state *s, double t, int ev, const td_leg *
     return named;
 }
 
+/* _Detector._left_behind: the hop's exception ends when the feet do not land together: this foot's heel strike
+ * after a gait stride has stood TD_FLIGHT_LEAD_S while the other, which left at the latest TD_FLIGHT_LEAD_S after
+ * this foot, still reads airborne: that insole is dead */
+static int td_left_behind(const td_state *s, double t, const td_leg *g, td_leg *o) {
+    if (!g->contact || o->contact || o->dead || g->dead || t - g->t_change < TD_FLIGHT_LEAD_S
+        || o->t_change > g->t_swing + TD_FLIGHT_LEAD_S || g->t_change - g->t_swing < P_MIN_SWING
+        || !(g->rom >= TD_GAIT_STRIDE_DEG * s->scale))
+        return 0;
+    o->t_flag = t;
+    leg_die(o);
+    return 1;
+}
+
 /* Detector._rise_on_one_foot: rising off the seat with the other insole reading its foot off the floor, this foot
  * carries TD_RISE_LOAD_RATIO x its own seated load and TD_RISE_ONE_FOOT_FRAC of the standing load */
 static int td_rise_on_one_foot(const td_state *s, const td_leg *a, const td_leg *b) {
@@ -1775,6 +1788,8 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
     } else if (td_insole_fault(s, R, L)) {
         leg_die(R);
     }
+    if (s->mode != TD_SIT && !(L->contact && R->contact) && !td_left_behind(s, t, L, R))
+        td_left_behind(s, t, R, L);
     lc = L->contact || L->dead;
     rc = R->contact || R->dead;
     still = -P_QUIET_V < L->vs && L->vs < P_QUIET_V && -P_QUIET_V < R->vs && R->vs < P_QUIET_V; /* both thighs */
