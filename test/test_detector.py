@@ -1335,6 +1335,33 @@ def test_an_insole_dying_just_after_the_other_toe_off_is_named_as_that_foot_land
     assert score(bad, out.transitions, out.mode).total_false == 0
 
 
+def test_a_stand_up_beside_an_insole_reading_zero_is_read_at_seat_off_on_the_other_foot():
+    """S1000-00, its left insole zero from 2 s into the sitting to 3 s after the stand-up label (42.94 s): the feet's
+    seat-off cannot fire with one insole reading nothing, and the thigh's rise came 1.05 s after the label.  Half the
+    standing load on the live foot alone, its load moving, is seat-off: S->W 0.57 s after the label; and walk is not
+    taken back to sit by the posture while that foot carries it (the zero insole reads "little weight")."""
+    from transition_detector import faults
+    from transition_detector.sources import synthetic_population
+
+    rec = list(synthetic_population(1, seed=1000))[0]
+    lab = 42.94
+    start = float(rec.t_s[np.flatnonzero(rec.mode == int(Mode.SIT))[0]]) + 2.0
+    assert start < lab - 5.0
+    bad = faults.zero_insole(rec, "left", start, lab + 3.0)
+    trs = [tr for tr in replay(bad, Detector.from_yaml()).transitions if lab - 2.0 < tr.t_s < lab + 3.0]
+    assert [(tr.name, tr.feature, tr.leg) for tr in trs] == [("sit_to_walk", "foot_load", "right")], trs
+    assert lab + 0.4 < trs[0].t_s < lab + 0.7 and trs[0].value >= 0.5, trs
+    # ... and a seated foot that slides off the floor beside an insole stuck at a loaded value is no seat-off
+    stuck = rec.load_right_n.copy()
+    seated = (rec.t_s > start) & (rec.t_s < lab - 1.0)
+    stuck[seated] = 0.55 * float(np.median(rec.load_left_n[:200] + rec.load_right_n[:200]))
+    left = rec.load_left_n.copy()
+    left[seated & (rec.t_s > lab - 3.0)] = 0.0
+    slid = replace(rec, load_left_n=left, load_right_n=stuck)
+    early = [tr for tr in replay(slid, Detector.from_yaml()).transitions if start < tr.t_s < lab - 1.0]
+    assert early == [], early
+
+
 def test_with_an_insole_dead_the_descent_ends_at_a_level_icf2_inside_the_hysteresis_band():
     """S1000-03, its right insole dead since 37.1 s: the first level heel strike after the descent (44.57 s, the
     label at 44.06) has ICF-2 8.2 deg, under the SD->W cut (10.8) but inside the band below the W->SD cut that

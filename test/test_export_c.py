@@ -557,6 +557,16 @@ def test_an_insole_dying_just_after_the_other_toe_off_is_named_the_same(lib):
     assert "left insole dead" in det.mode_reason
 
 
+def test_a_stand_up_on_one_foot_beside_a_zero_insole_is_the_same(lib):
+    # S1000-00, its left insole zero through the sitting and the stand-up: seat-off on the right foot alone
+    rec = list(sources.synthetic_population(1, 1000))[0]
+    start = float(rec.t_s[np.flatnonzero(rec.mode == int(Mode.SIT))[0]]) + 2.0
+    rows = [r for r in _rows(faults.zero_insole(rec, "left", start, 45.94)) if r[0] < 47.0]
+    trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stand-up beside a zero insole")
+    up = [t for t in trs if t[2] == int(Mode.WALK) and 42.0 < rows[t[0]][0] < 44.0]
+    assert len(up) == 1 and up[0][4] == FEATURE_IDS["foot_load"] and up[0][3] == LEG_IDS["right"], up
+
+
 def test_upright_stops_with_trembling_thighs_are_the_same(lib):
     from conftest import step_to_descent_rows
 

@@ -175,6 +175,11 @@ _SEAT_OFF_MIN_ON = 5.0  # ... and never below this many contact_on_n (feet resti
 # ... each foot this many times its own seated load at least (an insole stuck high under a seated wearer is not it;
 # "each foot 0.3 x the cut" refused a wearer rising with 75-80 % of the weight on one leg: helper probe, 0.9-1.0 s late)
 _SEAT_OFF_OWN = 1.5
+# ... or, with the other insole reading nothing (dead, or under contact_off_n), one foot alone this fraction of the
+# standing load (seated reaches: 43 % at most, helper-32's sit/stand; rising, each foot takes about half, and the foot
+# carrying more reaches it)
+_SEAT_OFF_ONE_FOOT_FRAC = 0.5
+_SEAT_OFF_MOVING_S = 0.5  # ... that foot's load moved by fault_load_tol_n within this long (a rising foot loads on)
 _SEAT_BAND_LO, _SEAT_BAND_HI = 0.75, 1.25  # the seated load is learnt from loads within this band of it
 _SEATED_LOAD_FRAC = 0.6
 # the thigh's rise off the seat is a stand-up only with the feet carrying this many times the seated load (where the
@@ -1074,7 +1079,7 @@ class Detector:
                 tr = self._from_posture(t_s)
                 if tr is not None:
                     return tr
-        if self._mode is Mode.SIT and left.seat == left.seat and not (left.dead or right.dead):
+        if self._mode is Mode.SIT and left.seat == left.seat:
             tr = self._seat_off(t_s, ll, lr)
             if tr is not None:
                 return tr
@@ -1553,6 +1558,8 @@ class Detector:
                 or not (left.contact or right.contact) or not (load < _SIT_LOAD_RATIO * ws
                                                                or load < _SEATED_LOAD_FRAC * wt):
             return None
+        if (left.load < left._off or right.load < right._off) and max(left.load, right.load) >= _RISE_ONE_FOOT_FRAC * wt:
+            return None  # (one insole reading nothing, the other foot carrying a rising foot's share: not sitting)
         x = 0.5 * (left.tf + right.tf)
         return self._fire(t_s, Mode.SIT, "both", "posture", x, self._seated_above,
                           f"seated posture held in walk (thighs {left.tf:.0f}/{right.tf:.0f} deg)")
@@ -1569,6 +1576,12 @@ class Detector:
         a hemiparetic wearer) still takes weight onto the other."""
         ws, wt = self._w_seat, self._w_stand
         left, right = self._left, self._right
+        if wt == wt and ws < _SEATED_LOAD_FRAC * wt:
+            tr = self._seat_off_one_foot(t_s, wt, left, right) or self._seat_off_one_foot(t_s, wt, right, left)
+            if tr is not None:
+                return tr
+        if left.dead or right.dead:
+            return None
         load = ll + lr
         if wt == wt:
             cut, ref, why = _SEAT_OFF_FRAC, wt, "seat-off (the feet carry the standing load)"
@@ -1586,6 +1599,22 @@ class Detector:
                 and ll >= left._on and lr >= right._on and load >= _SEAT_OFF_MIN_ON * left._on:
             return self._fire(t_s, Mode.WALK, "both", "foot_load", load / ref, cut, why)
         return None
+
+    def _seat_off_one_foot(self, t_s: float, wt: float, leg: _Leg, other: _Leg) -> Transition | None:
+        """Seated, with the other insole reading nothing (dead, or its foot off the floor: an insole that failed
+        under a seated wearer is named only at the first step), this
+        foot alone carries ``_SEAT_OFF_ONE_FOOT_FRAC`` of the standing load (and ``_SEAT_OFF_OWN`` times its own
+        seated load): half the body is on one foot only once it is off the seat.  Seated reaches load one foot to 43 %
+        of the standing load (helper-32's sit_028); the two-foot seat-off cannot fire beside an unread insole, and the
+        thigh's rise came 0.5-1.2 s after seat-off (helper-32's sit/stand with an insole zero: 18-21 false)."""
+        if leg.dead or leg.load < _SEAT_OFF_ONE_FOOT_FRAC * wt or leg.load < _SEAT_OFF_OWN * leg.seat_load \
+                or t_s - leg.t_anchor > _SEAT_OFF_MOVING_S:
+            return None  # (this foot's load moving: an insole stuck at a loaded value beside a foot slid off is not it)
+        if not (other.dead or other.load < other._off):
+            return None
+        return self._fire(t_s, Mode.WALK, leg.name, "foot_load", leg.load / wt, _SEAT_OFF_ONE_FOOT_FRAC,
+                          f"seat-off on the {leg.name} foot ({leg.load / wt:.2f} of the standing load; the "
+                          f"{other.name} insole reads nothing)")
 
     def _from_posture(self, t_s: float) -> Transition | None:
         """At start and after a gap: sit when seated, walk when upright."""

@@ -602,6 +602,8 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SEAT_OFF_FRAC 0.85
 #define TD_SEAT_OFF_RATIO 3.5
 #define TD_SEAT_OFF_OWN 1.5 /* detector._SEAT_OFF_OWN */
+#define TD_SEAT_OFF_ONE_FOOT_FRAC 0.5 /* detector._SEAT_OFF_ONE_FOOT_FRAC */
+#define TD_SEAT_OFF_MOVING_S 0.5 /* detector._SEAT_OFF_MOVING_S */
 #define TD_SEAT_OFF_LEAVING_RATIO 2.5 /* detector._SEAT_OFF_LEAVING_RATIO */
 #define TD_SEAT_OFF_LEAVING_DEG 2.0 /* detector._SEAT_OFF_LEAVING_DEG */
 #define TD_RISE_LOAD_RATIO 1.2 /* detector._RISE_LOAD_RATIO */
@@ -1319,9 +1321,27 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
     }
 }
 
+/* _Detector._seat_off_one_foot: seated, the other insole reading nothing (dead, or under P_OFF), this foot alone
+ * carries TD_SEAT_OFF_ONE_FOOT_FRAC of the standing load, TD_SEAT_OFF_OWN x its own seated load, its load moving */
+static int td_seat_off_one_foot(td_state *s, double t, double wt, const td_leg *g, const td_leg *o, int leg,
+                                td_transition *out) {
+    if (g->dead || g->load < TD_SEAT_OFF_ONE_FOOT_FRAC * wt || g->load < TD_SEAT_OFF_OWN * g->seat_load
+        || t - g->t_anchor > TD_SEAT_OFF_MOVING_S)
+        return 0;
+    if (!(o->dead || o->load < P_OFF))
+        return 0;
+    return td_fire(s, t, TD_WALK, leg, TD_F_FOOT_LOAD, g->load / wt, TD_SEAT_OFF_ONE_FOOT_FRAC, out);
+}
+
 /* seated: the feet take the body's weight off the seat, each its share (detector.py _seat_off) */
 static int td_seat_off(td_state *s, double t, double ll, double lr, td_transition *out) {
     double ws = s->w_seat, wt = s->w_stand, cut, ref;
+    if (wt == wt && ws < TD_SEATED_LOAD_FRAC * wt
+        && (td_seat_off_one_foot(s, t, wt, &s->left, &s->right, TD_LEFT, out)
+            || td_seat_off_one_foot(s, t, wt, &s->right, &s->left, TD_RIGHT, out)))
+        return 1;
+    if (s->left.dead || s->right.dead)
+        return 0;
     if (wt == wt) {
         if (!(ws < TD_SEATED_LOAD_FRAC * wt))
             return 0;
@@ -1366,6 +1386,8 @@ static int td_posture_held(td_state *s, double t, double load, td_transition *ou
     if (t - since < P_QUIET_HOLD || L->dead || R->dead || !(L->contact || R->contact)
         || !(load < TD_SIT_LOAD_RATIO * ws || load < TD_SEATED_LOAD_FRAC * wt))
         return 0;
+    if ((L->load < P_OFF || R->load < P_OFF) && (L->load > R->load ? L->load : R->load) >= TD_RISE_ONE_FOOT_FRAC * wt)
+        return 0; /* (one insole reading nothing, the other foot carrying a rising foot's share: not sitting) */
     return td_fire(s, t, TD_SIT, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_SEATED_ABOVE, out);
 }
 
@@ -1840,7 +1862,7 @@ int td_update(td_state *s, double t, double thl, double thr, double ll, double l
         if (!keep && td_from_posture(s, t, out))
             return 1;
     }
-    if (s->mode == TD_SIT && L->seat == L->seat && !(L->dead || R->dead) && td_seat_off(s, t, ll, lr, out))
+    if (s->mode == TD_SIT && L->seat == L->seat && td_seat_off(s, t, ll, lr, out))
         return 1;
     if ((s->mode == TD_SIT || (s->mode == TD_WALK && s->seat_since != INFINITY)) && td_posture_held(s, t, ll + lr, out))
         return 1;
