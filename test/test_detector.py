@@ -340,7 +340,8 @@ def test_a_stand_up_beside_an_insole_that_fails_while_seated_is_read_from_the_ot
     carried seated, so the thighs' rise off the seat was refused and S->W came at the sit boundary, half-way up
     (helper-32's sit/stand with an insole zero: 1.5-2.5 s after the lean began).  Nobody stands up with a foot off
     the floor and both thighs rising together: that foot's insole is unread, and the left foot's own load (2.1 x
-    its seated 200 N, 60 % of the standing load) decides, at the rise."""
+    its seated 200 N, 60 % of the standing load) decided, at the rise (10.6-10.85 s).  Now half the standing load
+    on the left foot alone, during the lean, is seat-off: S->W before the thighs leave the seat."""
     from conftest import stand_up_beside_an_insole_zeroed_seated
 
     det = Detector.from_yaml()
@@ -348,7 +349,7 @@ def test_a_stand_up_beside_an_insole_that_fails_while_seated_is_read_from_the_ot
            if (tr := det.update(*row)) is not None]
     assert [(tr.source, tr.target) for _, tr in got] == [(Mode.WALK, Mode.SIT), (Mode.SIT, Mode.WALK)], got
     t_up, tr = got[1]
-    assert tr.feature == "icf3" and 10.6 < t_up < 10.85, got  # the thighs 10 deg off the seat (was 11.83 s, upright)
+    assert tr.feature == "foot_load" and tr.leg == "left" and 10.3 < t_up < 10.5, got  # (350 N of 700 at 10.41 s)
     assert "insole_right_zero" not in det.active_faults  # (not named: no step yet)
     # the other way round (helper-35): seated, the right foot lifted off the floor, the left braced at 1.25 x its
     # seated load, then a lean back that a pelvis-frame encoder reads as both thighs rising 10 deg: no stand-up (the
@@ -1360,6 +1361,28 @@ def test_a_stand_up_beside_an_insole_reading_zero_is_read_at_seat_off_on_the_oth
     slid = replace(rec, load_left_n=left, load_right_n=stuck)
     early = [tr for tr in replay(slid, Detector.from_yaml()).transitions if start < tr.t_s < lab - 1.0]
     assert early == [], early
+    # ... an insole stuck at its seated reading (its load unmoved for 1 s) reads nothing either
+    bad = faults.stuck_insole(rec, "right", start, lab + 3.0)
+    trs = [tr for tr in replay(bad, Detector.from_yaml()).transitions if lab - 2.0 < tr.t_s < lab + 3.0]
+    assert [(tr.name, tr.feature, tr.leg) for tr in trs] == [("sit_to_walk", "foot_load", "left")], trs
+    assert lab + 0.4 < trs[0].t_s < lab + 0.7, trs
+
+
+def test_a_seat_off_on_one_foot_is_not_taken_back_by_the_seated_posture():
+    """Seated (200 N a foot), the right insole zero; a lean loads the left foot to 380 N, over half the 700 N
+    standing load (seat-off on one foot), and the thighs stay on the seat 0.9 s before they rise.  The feet then read
+    380 N, under 60 % of the standing load, which the posture rule took for sitting: W->S, then S->W again."""
+    from conftest import keyed_rows
+
+    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0), (5.5, 70.0, 70.0, 200.0, 200.0),
+            (8.0, 70.0, 70.0, 200.0, 200.0), (8.01, 70.0, 70.0, 200.0, 0.0), (10.0, 70.0, 70.0, 200.0, 0.0),
+            (10.5, 70.0, 70.0, 380.0, 0.0), (11.4, 70.5, 70.5, 380.0, 0.0), (12.6, 5.0, 5.0, 380.0, 0.0),
+            (14.0, 5.0, 5.0, 380.0, 0.0)]
+    det = Detector.from_yaml()
+    got = [(round(row[0], 2), tr.name, tr.feature) for row in keyed_rows(0.0, 200.0, keys)
+           if (tr := det.update(*row)) is not None]
+    assert [g[1:] for g in got] == [("walk_to_sit", "icf3"), ("sit_to_walk", "foot_load")], got
+    assert 10.3 < got[1][0] < 10.5, got
 
 
 def test_with_an_insole_dead_the_descent_ends_at_a_level_icf2_inside_the_hysteresis_band():

@@ -565,6 +565,19 @@ def test_a_stand_up_on_one_foot_beside_a_zero_insole_is_the_same(lib):
     trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stand-up beside a zero insole")
     up = [t for t in trs if t[2] == int(Mode.WALK) and 42.0 < rows[t[0]][0] < 44.0]
     assert len(up) == 1 and up[0][4] == FEATURE_IDS["foot_load"] and up[0][3] == LEG_IDS["right"], up
+    # ... the right insole stuck at its seated reading instead; and a seat-off on one foot that the seated posture
+    # does not take back (the thighs on the seat 0.9 s more, the feet reading under 60 % of the standing load)
+    rows = [r for r in _rows(faults.stuck_insole(rec, "right", start, 45.94)) if r[0] < 47.0]
+    trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stand-up beside a stuck insole")
+    assert [t[4] for t in trs if 42.0 < rows[t[0]][0] < 44.0] == [FEATURE_IDS["foot_load"]]
+    from conftest import keyed_rows
+
+    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0), (5.5, 70.0, 70.0, 200.0, 200.0),
+            (8.0, 70.0, 70.0, 200.0, 200.0), (8.01, 70.0, 70.0, 200.0, 0.0), (10.0, 70.0, 70.0, 200.0, 0.0),
+            (10.5, 70.0, 70.0, 380.0, 0.0), (11.4, 70.5, 70.5, 380.0, 0.0), (12.6, 5.0, 5.0, 380.0, 0.0),
+            (14.0, 5.0, 5.0, 380.0, 0.0)]
+    trs = _assert_same(keyed_rows(0.0, 200.0, keys), Detector.from_yaml(), CDetector(lib), "one-foot seat-off held")
+    assert [t[4] for t in trs] == [FEATURE_IDS["icf3"], FEATURE_IDS["foot_load"]]
 
 
 def test_upright_stops_with_trembling_thighs_are_the_same(lib):
@@ -800,7 +813,7 @@ def test_a_stand_up_beside_an_insole_zeroed_seated_is_the_same(lib):
 
     trs = _assert_same(stand_up_beside_an_insole_zeroed_seated(), Detector.from_yaml(), CDetector(lib),
                        "stand-up beside an insole zeroed seated")
-    assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)] and trs[1][4] == FEATURE_IDS["icf3"]
+    assert [t[2] for t in trs] == [int(Mode.SIT), int(Mode.WALK)] and trs[1][4] == FEATURE_IDS["foot_load"]
     from conftest import one_foot_lifted_lean_back
 
     trs = _assert_same(one_foot_lifted_lean_back(), Detector.from_yaml(), CDetector(lib), "one foot lifted, lean back")

@@ -175,10 +175,12 @@ _SEAT_OFF_MIN_ON = 5.0  # ... and never below this many contact_on_n (feet resti
 # ... each foot this many times its own seated load at least (an insole stuck high under a seated wearer is not it;
 # "each foot 0.3 x the cut" refused a wearer rising with 75-80 % of the weight on one leg: helper probe, 0.9-1.0 s late)
 _SEAT_OFF_OWN = 1.5
-# ... or, with the other insole reading nothing (dead, or under contact_off_n), one foot alone this fraction of the
-# standing load (seated reaches: 43 % at most, helper-32's sit/stand; rising, each foot takes about half, and the foot
-# carrying more reaches it)
+# ... or, with the other insole reading nothing (dead, under contact_off_n, or unmoved by fault_load_tol_n for
+# _SEAT_OFF_STILL_S: stuck), one foot alone this fraction of the standing load (seated reaches: 43 % at most,
+# helper-32's sit/stand; rising, each foot takes about half, and the foot carrying more reaches it)
 _SEAT_OFF_ONE_FOOT_FRAC = 0.5
+_SEAT_OFF_STILL_S = 1.0  # (a live seated foot's load moves by fault_load_tol_n within a second; a contact switch's
+# does not, but then this foot's does not either: _SEAT_OFF_MOVING_S)
 _SEAT_OFF_MOVING_S = 0.5  # ... that foot's load moved by fault_load_tol_n within this long (a rising foot loads on)
 _SEAT_BAND_LO, _SEAT_BAND_HI = 0.75, 1.25  # the seated load is learnt from loads within this band of it
 _SEATED_LOAD_FRAC = 0.6
@@ -724,6 +726,7 @@ class Detector:
         self._upright_sit = _INF  # a thigh upright since, in sit
         self._one_since = _INF  # still and upright on one loaded foot since
         self._t_last = -math.inf
+        self._off_foot = None  # the foot a seat-off on one foot read the last stand-up on (_seat_off_one_foot)
         # a W->SD waiting for the other foot's toe-off: (until, other leg, its thigh then, _fire arguments)
         self._pend = None
         self._pend_top = -math.inf  # the other thigh's highest angle since that heel strike
@@ -1332,6 +1335,7 @@ class Detector:
         self._active = self._rules[target]
         self.transitions += 1
         self._t_last = t_s
+        self._off_foot = None
         self.mode_reason = reason
         return Transition(source, target, t_s, leg, feature, x, cut)
 
@@ -1558,8 +1562,9 @@ class Detector:
                 or not (left.contact or right.contact) or not (load < _SIT_LOAD_RATIO * ws
                                                                or load < _SEATED_LOAD_FRAC * wt):
             return None
-        if (left.load < left._off or right.load < right._off) and max(left.load, right.load) >= _RISE_ONE_FOOT_FRAC * wt:
-            return None  # (one insole reading nothing, the other foot carrying a rising foot's share: not sitting)
+        if self._off_foot is not None and self._off_foot.load >= _RISE_ONE_FOOT_FRAC * wt:
+            return None  # (a stand-up read on one foot, that foot still carrying a rising foot's share: the other
+            # insole's reading is no evidence of sitting)
         x = 0.5 * (left.tf + right.tf)
         return self._fire(t_s, Mode.SIT, "both", "posture", x, self._seated_above,
                           f"seated posture held in walk (thighs {left.tf:.0f}/{right.tf:.0f} deg)")
@@ -1601,8 +1606,9 @@ class Detector:
         return None
 
     def _seat_off_one_foot(self, t_s: float, wt: float, leg: _Leg, other: _Leg) -> Transition | None:
-        """Seated, with the other insole reading nothing (dead, or its foot off the floor: an insole that failed
-        under a seated wearer is named only at the first step), this
+        """Seated, with the other insole reading nothing (dead, its foot off the floor, or its load unmoved by
+        ``fault_load_tol_n`` for ``_SEAT_OFF_STILL_S``: an insole that failed under a seated wearer is named only at
+        the first step), this
         foot alone carries ``_SEAT_OFF_ONE_FOOT_FRAC`` of the standing load (and ``_SEAT_OFF_OWN`` times its own
         seated load): half the body is on one foot only once it is off the seat.  Seated reaches load one foot to 43 %
         of the standing load (helper-32's sit_028); the two-foot seat-off cannot fire beside an unread insole, and the
@@ -1610,11 +1616,13 @@ class Detector:
         if leg.dead or leg.load < _SEAT_OFF_ONE_FOOT_FRAC * wt or leg.load < _SEAT_OFF_OWN * leg.seat_load \
                 or t_s - leg.t_anchor > _SEAT_OFF_MOVING_S:
             return None  # (this foot's load moving: an insole stuck at a loaded value beside a foot slid off is not it)
-        if not (other.dead or other.load < other._off):
+        if not (other.dead or other.load < other._off or t_s - other.t_anchor >= _SEAT_OFF_STILL_S):
             return None
-        return self._fire(t_s, Mode.WALK, leg.name, "foot_load", leg.load / wt, _SEAT_OFF_ONE_FOOT_FRAC,
-                          f"seat-off on the {leg.name} foot ({leg.load / wt:.2f} of the standing load; the "
-                          f"{other.name} insole reads nothing)")
+        tr = self._fire(t_s, Mode.WALK, leg.name, "foot_load", leg.load / wt, _SEAT_OFF_ONE_FOOT_FRAC,
+                        f"seat-off on the {leg.name} foot ({leg.load / wt:.2f} of the standing load; the "
+                        f"{other.name} insole reads nothing)")
+        self._off_foot = leg
+        return tr
 
     def _from_posture(self, t_s: float) -> Transition | None:
         """At start and after a gap: sit when seated, walk when upright."""
@@ -1639,6 +1647,7 @@ class Detector:
         self._mode = target
         self._active = self._rules[target]
         self.mode_reason = why
+        self._off_foot = None
         if first:
             return None
         self.transitions += 1

@@ -535,6 +535,7 @@ typedef struct {
     double seat_low; /* seated still with the feet's load below the seated band since */
     double en_n; /* samples the encoders' noise was learnt from (a running mean until the low-pass takes over) */
     double one_since; /* still and upright on one loaded foot since */
+    int off_foot; /* the foot a seat-off on one foot read the last stand-up on (-1: none) */
     int pend_leg, pend_feature, pend_flexed; /* a W->SD waiting for the other foot's toe-off (pend_leg -1: none) */
     double pend_until, pend_x, pend_thr, pend_theta0, pend_top; /* the other thigh at that HS, its highest since */
     int n_strides;
@@ -604,6 +605,7 @@ _SOURCE = r"""/* Locomotion-mode transition detector (threshold back end), expor
 #define TD_SEAT_OFF_OWN 1.5 /* detector._SEAT_OFF_OWN */
 #define TD_SEAT_OFF_ONE_FOOT_FRAC 0.5 /* detector._SEAT_OFF_ONE_FOOT_FRAC */
 #define TD_SEAT_OFF_MOVING_S 0.5 /* detector._SEAT_OFF_MOVING_S */
+#define TD_SEAT_OFF_STILL_S 1.0 /* detector._SEAT_OFF_STILL_S */
 #define TD_SEAT_OFF_LEAVING_RATIO 2.5 /* detector._SEAT_OFF_LEAVING_RATIO */
 #define TD_SEAT_OFF_LEAVING_DEG 2.0 /* detector._SEAT_OFF_LEAVING_DEG */
 #define TD_RISE_LOAD_RATIO 1.2 /* detector._RISE_LOAD_RATIO */
@@ -920,6 +922,7 @@ static int td_fire(td_state *s, double t, int target, int leg, int feature, doub
     s->mode = target;
     s->transitions++;
     s->t_last = t;
+    s->off_foot = -1;
     return 1;
 }
 
@@ -1321,16 +1324,19 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
     }
 }
 
-/* _Detector._seat_off_one_foot: seated, the other insole reading nothing (dead, or under P_OFF), this foot alone
+/* _Detector._seat_off_one_foot: seated, the other insole reading nothing (dead, under P_OFF, or its load unmoved
+ * for TD_SEAT_OFF_STILL_S), this foot alone
  * carries TD_SEAT_OFF_ONE_FOOT_FRAC of the standing load, TD_SEAT_OFF_OWN x its own seated load, its load moving */
 static int td_seat_off_one_foot(td_state *s, double t, double wt, const td_leg *g, const td_leg *o, int leg,
                                 td_transition *out) {
     if (g->dead || g->load < TD_SEAT_OFF_ONE_FOOT_FRAC * wt || g->load < TD_SEAT_OFF_OWN * g->seat_load
         || t - g->t_anchor > TD_SEAT_OFF_MOVING_S)
         return 0;
-    if (!(o->dead || o->load < P_OFF))
+    if (!(o->dead || o->load < P_OFF || t - o->t_anchor >= TD_SEAT_OFF_STILL_S))
         return 0;
-    return td_fire(s, t, TD_WALK, leg, TD_F_FOOT_LOAD, g->load / wt, TD_SEAT_OFF_ONE_FOOT_FRAC, out);
+    td_fire(s, t, TD_WALK, leg, TD_F_FOOT_LOAD, g->load / wt, TD_SEAT_OFF_ONE_FOOT_FRAC, out);
+    s->off_foot = leg;
+    return 1;
 }
 
 /* seated: the feet take the body's weight off the seat, each its share (detector.py _seat_off) */
@@ -1386,8 +1392,8 @@ static int td_posture_held(td_state *s, double t, double load, td_transition *ou
     if (t - since < P_QUIET_HOLD || L->dead || R->dead || !(L->contact || R->contact)
         || !(load < TD_SIT_LOAD_RATIO * ws || load < TD_SEATED_LOAD_FRAC * wt))
         return 0;
-    if ((L->load < P_OFF || R->load < P_OFF) && (L->load > R->load ? L->load : R->load) >= TD_RISE_ONE_FOOT_FRAC * wt)
-        return 0; /* (one insole reading nothing, the other foot carrying a rising foot's share: not sitting) */
+    if (s->off_foot >= 0 && (s->off_foot == TD_LEFT ? L : R)->load >= TD_RISE_ONE_FOOT_FRAC * wt)
+        return 0; /* (a stand-up read on one foot, that foot still carrying a rising foot's share: not sitting) */
     return td_fire(s, t, TD_SIT, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_SEATED_ABOVE, out);
 }
 
@@ -1405,6 +1411,7 @@ static int td_from_posture(td_state *s, double t, td_transition *out) {
         return 0;
     if (first) {
         s->mode = target;
+        s->off_foot = -1;
         return 0;
     }
     return td_fire(s, t, target, TD_BOTH, TD_F_POSTURE, 0.5 * (L->tf + R->tf), P_SEATED_ABOVE, out);
@@ -1609,6 +1616,7 @@ void td_reset(td_state *s) {
     s->upright_sit = INFINITY;
     s->one_since = INFINITY;
     s->t_last = -INFINITY;
+    s->off_foot = -1;
     s->pend_leg = -1;
     s->left.ref = s->right.ref = P_REF0;
     s->ref_new = 1;
