@@ -1361,6 +1361,13 @@ def test_a_stand_up_beside_an_insole_reading_zero_is_read_at_seat_off_on_the_oth
     slid = replace(rec, load_left_n=left, load_right_n=stuck)
     early = [tr for tr in replay(slid, Detector.from_yaml()).transitions if start < tr.t_s < lab - 1.0]
     assert early == [], early
+    # ... an insole named dead while walking (10 s before the sitting): the feet's seated load is not learnt beside
+    # it, so the right foot's own seated load stands in (was the thigh's rise, 1.04 s after the label)
+    det = Detector.from_yaml()
+    trs = [tr for tr in replay(faults.zero_insole(rec, "left", start - 12.0, lab + 3.0), det).transitions
+           if lab - 2.0 < tr.t_s < lab + 3.0]
+    assert [(tr.name, tr.feature, tr.leg) for tr in trs] == [("sit_to_walk", "foot_load", "right")], trs
+    assert lab + 0.4 < trs[0].t_s < lab + 0.7, trs
     # ... an insole stuck at its seated reading (its load unmoved for 1 s) reads nothing either
     bad = faults.stuck_insole(rec, "right", start, lab + 3.0)
     trs = [tr for tr in replay(bad, Detector.from_yaml()).transitions if lab - 2.0 < tr.t_s < lab + 3.0]

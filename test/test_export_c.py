@@ -565,6 +565,10 @@ def test_a_stand_up_on_one_foot_beside_a_zero_insole_is_the_same(lib):
     trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stand-up beside a zero insole")
     up = [t for t in trs if t[2] == int(Mode.WALK) and 42.0 < rows[t[0]][0] < 44.0]
     assert len(up) == 1 and up[0][4] == FEATURE_IDS["foot_load"] and up[0][3] == LEG_IDS["right"], up
+    # ... the left insole named dead while walking, before the sitting (the right foot's own seated load)
+    rows = [r for r in _rows(faults.zero_insole(rec, "left", start - 12.0, 45.94)) if r[0] < 47.0]
+    trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stand-up beside an insole dead before sitting")
+    assert [t[4] for t in trs if 42.0 < rows[t[0]][0] < 44.0] == [FEATURE_IDS["foot_load"]]
     # ... the right insole stuck at its seated reading instead; and a seat-off on one foot that the seated posture
     # does not take back (the thighs on the seat 0.9 s more, the feet reading under 60 % of the standing load)
     rows = [r for r in _rows(faults.stuck_insole(rec, "right", start, 45.94)) if r[0] < 47.0]

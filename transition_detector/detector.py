@@ -273,7 +273,7 @@ class _Leg:
         "theta_mhf", "theta_hs", "contra_hs", "up_armed", "down_armed", "ref", "seat", "rise_armed",
         "raw", "anchor", "t_anchor", "thmin", "thmax", "smin", "sstart", "rom", "dead", "theta_to", "t_hs", "t_flag", "t_revive",
         "_on", "_off", "_min_swing", "_min_stance", "_vmin", "_b", "_h", "_rise", "_tol", "stance_moved", "lmax",
-        "seat_load", "load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "sw_t0", "preload", "nm", "nd", "en",
+        "seat_load", "seat_own", "load", "sink_armed", "_onset", "was_on", "sw_lo", "sw_hi", "sw_lift", "sw_t0", "preload", "nm", "nd", "en",
     )
 
     def __init__(self, name: str, cfg) -> None:
@@ -291,6 +291,7 @@ class _Leg:
         self.ref = cfg.standing_default_deg if cfg.standing_reference else 0.0
         self.seat = math.nan
         self.seat_load = math.nan  # this foot's load seated still (learnt each sitting), N
+        self.seat_own = math.nan  # ... learnt with the other insole dead (seat_load is not, nor the feet's), N
         self.load = 0.0  # this foot's load at the last sample, N
         self.nm = self.nd = 0.0  # this insole's swing readings: their mean and mean absolute deviation, N
         self.en = 0.0  # this encoder's noise: the mean absolute error of predicting a sample from the last, deg
@@ -734,6 +735,7 @@ class Detector:
         self._ref_new = True  # no standing seen yet: the first quiet standing sets the angles
         self._left.seat = self._right.seat = math.nan
         self._left.seat_load = self._right.seat_load = math.nan
+        self._left.seat_own = self._right.seat_own = math.nan
         for lg in (self._left, self._right):
             lg.nm = lg.nd = lg.en = 0.0  # the insoles' swing noise and the encoders' noise are learnt anew
         self._en_n = 0.0  # samples the encoders' noise has been learnt from (until the low-pass takes over)
@@ -1504,6 +1506,8 @@ class Detector:
                     self._w_seat = load if alive else math.nan
                     left.seat_load = ll if alive else math.nan
                     right.seat_load = lr if alive else math.nan
+                    left.seat_own = ll if right.dead and not left.dead else math.nan
+                    right.seat_own = lr if left.dead and not right.dead else math.nan
                 else:
                     k = dt / (self._seat_tau + dt)
                     lc, rc = left.contact or left.dead, right.contact or right.dead
@@ -1581,7 +1585,7 @@ class Detector:
         a hemiparetic wearer) still takes weight onto the other."""
         ws, wt = self._w_seat, self._w_stand
         left, right = self._left, self._right
-        if wt == wt and ws < _SEATED_LOAD_FRAC * wt:
+        if wt == wt and (ws < _SEATED_LOAD_FRAC * wt or ws != ws and (left.dead or right.dead)):
             tr = self._seat_off_one_foot(t_s, wt, left, right) or self._seat_off_one_foot(t_s, wt, right, left)
             if tr is not None:
                 return tr
@@ -1608,14 +1612,19 @@ class Detector:
     def _seat_off_one_foot(self, t_s: float, wt: float, leg: _Leg, other: _Leg) -> Transition | None:
         """Seated, with the other insole reading nothing (dead, its foot off the floor, or its load unmoved by
         ``fault_load_tol_n`` for ``_SEAT_OFF_STILL_S``: an insole that failed under a seated wearer is named only at
-        the first step), this
-        foot alone carries ``_SEAT_OFF_ONE_FOOT_FRAC`` of the standing load (and ``_SEAT_OFF_OWN`` times its own
-        seated load): half the body is on one foot only once it is off the seat.  Seated reaches load one foot to 43 %
-        of the standing load (helper-32's sit_028); the two-foot seat-off cannot fire beside an unread insole, and the
-        thigh's rise came 0.5-1.2 s after seat-off (helper-32's sit/stand with an insole zero: 18-21 false)."""
-        if leg.dead or leg.load < _SEAT_OFF_ONE_FOOT_FRAC * wt or leg.load < _SEAT_OFF_OWN * leg.seat_load \
-                or t_s - leg.t_anchor > _SEAT_OFF_MOVING_S:
-            return None  # (this foot's load moving: an insole stuck at a loaded value beside a foot slid off is not it)
+        the first step), this foot alone carries ``_SEAT_OFF_ONE_FOOT_FRAC`` of the standing load (and
+        ``_SEAT_OFF_OWN`` times its own seated load, its load moving within ``_SEAT_OFF_MOVING_S``): half the body is
+        on one foot only once it is off the seat.  Seated reaches load one foot to 43 % of the standing load
+        (helper-32's sit_028); the two-foot seat-off cannot fire beside an unread insole, and the thigh's rise came
+        0.5-1.2 s after seat-off (helper-32's sit/stand with an insole zero: 18-21 false).  Sat down beside an insole
+        already dead, the feet's seated load is unknown: this foot's own (``seat_own``) stands in, under half of
+        ``_SEATED_LOAD_FRAC`` of the standing load (the seat took weight)."""
+        alone = self._w_seat != self._w_seat  # (sat down beside a dead insole: this foot's own seated load only)
+        own = leg.seat_own if alone else leg.seat_load
+        if leg.dead or leg.load < _SEAT_OFF_ONE_FOOT_FRAC * wt or leg.load < _SEAT_OFF_OWN * own \
+                or t_s - leg.t_anchor > _SEAT_OFF_MOVING_S or alone and not own < 0.5 * _SEATED_LOAD_FRAC * wt:
+            return None  # (this foot's load moving: an insole stuck at a loaded value beside a foot slid off is not it;
+            # alone, this foot's seated load shows the seat took weight, as the feet's does)
         if not (other.dead or other.load < other._off or t_s - other.t_anchor >= _SEAT_OFF_STILL_S):
             return None
         tr = self._fire(t_s, Mode.WALK, leg.name, "foot_load", leg.load / wt, _SEAT_OFF_ONE_FOOT_FRAC,

@@ -509,6 +509,7 @@ typedef struct {
     double lmax; /* the largest load read since the restart */
     double load; /* this foot's load at the last sample, N */
     double seat_load; /* this foot's load seated still (learnt each sitting), N */
+    double seat_own; /* ... learnt with the other insole dead (seat_load is not, nor the feet's), N */
     double sw_lo, sw_hi, sw_lift; /* lowest, highest angle since the other foot's heel strike; largest rise */
     double sw_t0; /* that heel strike's time */
     int preload; /* named preloaded: its load never fell below P_OFF while its thigh swung */
@@ -1290,6 +1291,8 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
                 s->w_seat = alive ? load : NAN;
                 L->seat_load = alive ? ll : NAN;
                 R->seat_load = alive ? lr : NAN;
+                L->seat_own = R->dead && !L->dead ? ll : NAN;
+                R->seat_own = L->dead && !R->dead ? lr : NAN;
             } else {
                 k = dt / (P_SEAT_TAU + dt);
                 lc = L->contact || L->dead; /* a thigh whose foot is off the floor, the other's down: not on the seat */
@@ -1329,8 +1332,10 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
  * carries TD_SEAT_OFF_ONE_FOOT_FRAC of the standing load, TD_SEAT_OFF_OWN x its own seated load, its load moving */
 static int td_seat_off_one_foot(td_state *s, double t, double wt, const td_leg *g, const td_leg *o, int leg,
                                 td_transition *out) {
-    if (g->dead || g->load < TD_SEAT_OFF_ONE_FOOT_FRAC * wt || g->load < TD_SEAT_OFF_OWN * g->seat_load
-        || t - g->t_anchor > TD_SEAT_OFF_MOVING_S)
+    int alone = s->w_seat != s->w_seat; /* sat down beside a dead insole: this foot's own seated load only */
+    double own = alone ? g->seat_own : g->seat_load;
+    if (g->dead || g->load < TD_SEAT_OFF_ONE_FOOT_FRAC * wt || g->load < TD_SEAT_OFF_OWN * own
+        || t - g->t_anchor > TD_SEAT_OFF_MOVING_S || (alone && !(own < 0.5 * TD_SEATED_LOAD_FRAC * wt)))
         return 0;
     if (!(o->dead || o->load < P_OFF || t - o->t_anchor >= TD_SEAT_OFF_STILL_S))
         return 0;
@@ -1342,7 +1347,7 @@ static int td_seat_off_one_foot(td_state *s, double t, double wt, const td_leg *
 /* seated: the feet take the body's weight off the seat, each its share (detector.py _seat_off) */
 static int td_seat_off(td_state *s, double t, double ll, double lr, td_transition *out) {
     double ws = s->w_seat, wt = s->w_stand, cut, ref;
-    if (wt == wt && ws < TD_SEATED_LOAD_FRAC * wt
+    if (wt == wt && (ws < TD_SEATED_LOAD_FRAC * wt || (ws != ws && (s->left.dead || s->right.dead)))
         && (td_seat_off_one_foot(s, t, wt, &s->left, &s->right, TD_LEFT, out)
             || td_seat_off_one_foot(s, t, wt, &s->right, &s->left, TD_RIGHT, out)))
         return 1;
@@ -1622,6 +1627,7 @@ void td_reset(td_state *s) {
     s->ref_new = 1;
     s->left.seat = s->right.seat = NAN;
     s->left.seat_load = s->right.seat_load = NAN;
+    s->left.seat_own = s->right.seat_own = NAN;
     s->left.nm = s->left.nd = s->right.nm = s->right.nd = 0.0; /* the insoles' swing noise is learnt anew */
     s->left.en = s->right.en = 0.0; /* and the encoders' */
     s->en_n = 0.0;
@@ -1657,6 +1663,7 @@ void td_init_mode(td_state *s, int initial_mode) {
         g->ref = P_REF0;
         g->seat = NAN;
         g->seat_load = NAN;
+        g->seat_own = NAN;
         g->b = P_BOUNDARY;
         g->h = P_SIT_H;
         leg_restart(g, 0.0, 0.0, 0.0);
