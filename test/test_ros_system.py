@@ -154,9 +154,14 @@ def test_recorder_splits_by_duration_and_evaluate_reads_the_parts_as_one(tmp_pat
     assert all((bag / p / "metadata.yaml").is_file() for p in parts)
     assert (bag / "recording.yaml").read_text().count("part_") == len(parts)
     b = read_bag(bag)
-    # every part read, in order, as one run (best effort over loopback: a loaded machine may lose a few)
+    # every part read, in order, as one run (best effort over loopback: a loaded machine may lose a few).  Counted
+    # from the first sample the recorder heard: DDS matches one side first, and a fresh-clone CI run on a loaded
+    # machine lost the first 28 of 332 samples (0.28 s) while the recorder's side of the match was still pending
     got = list(b.joint_ns)
-    assert got == sorted(got) and set(got) <= set(sent) and len(got) >= 0.95 * len(sent), (len(got), len(sent))
+    assert got and got == sorted(got) and set(got) <= set(sent), (len(got), len(sent))
+    first = sent.index(got[0])
+    assert first < 100, f"the recorder heard nothing for {first} samples"  # (under 1 s: the parts below still split)
+    assert len(got) >= 0.95 * len(sent[first:]), (len(got), len(sent), first)
 
 
 def test_label_tool_publishes_the_key_pressed():
