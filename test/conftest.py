@@ -87,6 +87,17 @@ def stand_up_beside_an_insole_zeroed_seated(rate=200.0):
 
 
 
+def seat_off_on_one_foot_then_thighs_on_the_seat(rate=200.0):
+    """Quiet standing (350 N a foot), sitting at 70 deg (200 N a foot), the right insole reading zero from 8 s; a lean
+    loads the left foot to 380 N (10-10.5 s), over half the 700 N standing load, and the thighs stay on the seat until
+    11.4 s before they rise to standing (12.6 s)."""
+    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0), (5.5, 70.0, 70.0, 200.0, 200.0),
+            (8.0, 70.0, 70.0, 200.0, 200.0), (8.01, 70.0, 70.0, 200.0, 0.0), (10.0, 70.0, 70.0, 200.0, 0.0),
+            (10.5, 70.0, 70.0, 380.0, 0.0), (11.4, 70.5, 70.5, 380.0, 0.0), (12.6, 5.0, 5.0, 380.0, 0.0),
+            (14.0, 5.0, 5.0, 380.0, 0.0)]
+    return keyed_rows(0.0, rate, keys)
+
+
 def one_foot_lifted_lean_back(rate=200.0):
     """Quiet standing (350 N a foot), sitting at 70 deg (100 N a foot), the right foot lifted off the floor and the
     left braced at 125 N (9.3 s), a lean back that a pelvis-frame encoder reads as both thighs rising 10 deg

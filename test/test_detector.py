@@ -1379,14 +1379,10 @@ def test_a_seat_off_on_one_foot_is_not_taken_back_by_the_seated_posture():
     """Seated (200 N a foot), the right insole zero; a lean loads the left foot to 380 N, over half the 700 N
     standing load (seat-off on one foot), and the thighs stay on the seat 0.9 s before they rise.  The feet then read
     380 N, under 60 % of the standing load, which the posture rule took for sitting: W->S, then S->W again."""
-    from conftest import keyed_rows
+    from conftest import seat_off_on_one_foot_then_thighs_on_the_seat
 
-    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0), (5.5, 70.0, 70.0, 200.0, 200.0),
-            (8.0, 70.0, 70.0, 200.0, 200.0), (8.01, 70.0, 70.0, 200.0, 0.0), (10.0, 70.0, 70.0, 200.0, 0.0),
-            (10.5, 70.0, 70.0, 380.0, 0.0), (11.4, 70.5, 70.5, 380.0, 0.0), (12.6, 5.0, 5.0, 380.0, 0.0),
-            (14.0, 5.0, 5.0, 380.0, 0.0)]
     det = Detector.from_yaml()
-    got = [(round(row[0], 2), tr.name, tr.feature) for row in keyed_rows(0.0, 200.0, keys)
+    got = [(round(row[0], 2), tr.name, tr.feature) for row in seat_off_on_one_foot_then_thighs_on_the_seat()
            if (tr := det.update(*row)) is not None]
     assert [g[1:] for g in got] == [("walk_to_sit", "icf3"), ("sit_to_walk", "foot_load")], got
     assert 10.3 < got[1][0] < 10.5, got

@@ -574,13 +574,10 @@ def test_a_stand_up_on_one_foot_beside_a_zero_insole_is_the_same(lib):
     rows = [r for r in _rows(faults.stuck_insole(rec, "right", start, 45.94)) if r[0] < 47.0]
     trs = _assert_same(rows, Detector.from_yaml(), CDetector(lib), "stand-up beside a stuck insole")
     assert [t[4] for t in trs if 42.0 < rows[t[0]][0] < 44.0] == [FEATURE_IDS["foot_load"]]
-    from conftest import keyed_rows
+    from conftest import seat_off_on_one_foot_then_thighs_on_the_seat
 
-    keys = [(0.0, 5.0, 5.0, 350.0, 350.0), (3.0, 5.0, 5.0, 350.0, 350.0), (5.5, 70.0, 70.0, 200.0, 200.0),
-            (8.0, 70.0, 70.0, 200.0, 200.0), (8.01, 70.0, 70.0, 200.0, 0.0), (10.0, 70.0, 70.0, 200.0, 0.0),
-            (10.5, 70.0, 70.0, 380.0, 0.0), (11.4, 70.5, 70.5, 380.0, 0.0), (12.6, 5.0, 5.0, 380.0, 0.0),
-            (14.0, 5.0, 5.0, 380.0, 0.0)]
-    trs = _assert_same(keyed_rows(0.0, 200.0, keys), Detector.from_yaml(), CDetector(lib), "one-foot seat-off held")
+    trs = _assert_same(seat_off_on_one_foot_then_thighs_on_the_seat(), Detector.from_yaml(), CDetector(lib),
+                       "one-foot seat-off held")
     assert [t[4] for t in trs] == [FEATURE_IDS["icf3"], FEATURE_IDS["foot_load"]]
 
 

@@ -1328,8 +1328,8 @@ static void td_learn_seat(td_state *s, double t, double dt, double ll, double lr
 }
 
 /* _Detector._seat_off_one_foot: seated, the other insole reading nothing (dead, under P_OFF, or its load unmoved
- * for TD_SEAT_OFF_STILL_S), this foot alone
- * carries TD_SEAT_OFF_ONE_FOOT_FRAC of the standing load, TD_SEAT_OFF_OWN x its own seated load, its load moving */
+ * for TD_SEAT_OFF_STILL_S), this foot alone carries TD_SEAT_OFF_ONE_FOOT_FRAC of the standing load and
+ * TD_SEAT_OFF_OWN x its own seated load (seat_own beside an insole dead since before the sitting), its load moving */
 static int td_seat_off_one_foot(td_state *s, double t, double wt, const td_leg *g, const td_leg *o, int leg,
                                 td_transition *out) {
     int alone = s->w_seat != s->w_seat; /* sat down beside a dead insole: this foot's own seated load only */
